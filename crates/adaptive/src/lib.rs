@@ -1,0 +1,532 @@
+//! The adaptive layer of CRL (SPEC section 5): learning across rounds which spot to go for.
+//!
+//! Key types: the [`Learner`] trait (choose an action for a state with an injected RNG, learn from
+//! a [`Transition`], expose the policy and values), the paper's [`ActorCritic`], and alternatives
+//! for comparison and ablation: [`QLearning`] (softmax or epsilon-greedy), [`UniformRandom`],
+//! [`Fixed`] partners, [`TurnTaker`] and [`NoLearner`] (the adaptive layer switched off).
+//!
+//! This crate knows nothing of bodies, sensors, behaviours or arenas: a learner sees only its own
+//! outcome state, its action and its payoff.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// The random number generator every stochastic part of the toolkit takes by injection.
+pub type SimRng = rand_pcg::Pcg64Mcg;
+
+/// The agent's own outcome in the previous round. The first round starts in [`State::Tie`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum State {
+    /// It got the high payoff.
+    High,
+    /// It got the low payoff.
+    Low,
+    /// Both got 0 (tie or timeout).
+    Tie,
+}
+
+impl State {
+    /// All states in index order.
+    pub const ALL: [State; 3] = [State::High, State::Low, State::Tie];
+    /// Dense index 0..3.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+    /// Name as written in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            State::High => "high",
+            State::Low => "low",
+            State::Tie => "tie",
+        }
+    }
+}
+
+/// What the adaptive layer tells the layer below at the start of a round.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    /// Go to the high spot.
+    GoHigh,
+    /// Go to the low spot.
+    GoLow,
+    /// Leave the round to the reactive layer (ballistic: pick a spot at random).
+    None,
+}
+
+impl Action {
+    /// All actions in index order; `k = 3`.
+    pub const ALL: [Action; 3] = [Action::GoHigh, Action::GoLow, Action::None];
+    /// Dense index 0..3.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+    /// The action with dense index `i` (panics outside 0..3).
+    pub fn from_index(i: usize) -> Action {
+        Action::ALL[i]
+    }
+    /// Name as written in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Action::GoHigh => "go-high",
+            Action::GoLow => "go-low",
+            Action::None => "none",
+        }
+    }
+    /// Whether the action relies on the adaptive layer (go-high or go-low).
+    pub fn is_adaptive(self) -> bool {
+        !matches!(self, Action::None)
+    }
+}
+
+/// One counted round as a learner sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    /// State the action was chosen in, `s_{t-1}`.
+    pub prev: State,
+    /// Action taken, `a_t`.
+    pub action: Action,
+    /// Own payoff `r_t`.
+    pub payoff: f64,
+    /// New state `s_t`.
+    pub next: State,
+}
+
+/// An adaptive-layer learner. One instance is one agent; a dyad gets two fresh instances.
+///
+/// Contract (checked by the orchestrator's conformance check): `policy` returns three finite
+/// probabilities in `[0, 1]` summing to 1; `choose` draws only from the RNG it is handed, so the
+/// same seed gives the same choices; `learn` never produces NaN for finite payoffs.
+pub trait Learner: Send {
+    /// Short name as written in outputs, for example `actor-critic`.
+    fn name(&self) -> &str;
+    /// Choose the action for this round in `state`.
+    fn choose(&mut self, state: State, rng: &mut SimRng) -> Action;
+    /// Learn from a counted round.
+    fn learn(&mut self, t: &Transition);
+    /// Current `P(a | state)` in [`Action::ALL`] order.
+    fn policy(&self, state: State) -> [f64; 3];
+    /// Current value of each state in [`State::ALL`] order (`V(s)` for the actor-critic, `max_a Q`
+    /// for Q-learning, 0 for learners without values).
+    fn values(&self) -> [f64; 3] {
+        [0.0; 3]
+    }
+}
+
+/// Draw an index from a probability vector with one uniform draw.
+#[inline]
+pub fn sample(p: &[f64; 3], rng: &mut SimRng) -> Action {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for (i, pi) in p.iter().enumerate() {
+        acc += pi;
+        if u < acc {
+            return Action::from_index(i);
+        }
+    }
+    // Only reached through rounding when u is within an ulp of 1: the last action with mass.
+    let last = p.iter().rposition(|&x| x > 0.0).unwrap_or(2);
+    Action::from_index(last)
+}
+
+/// Constants of the actor-critic (SPEC section 5, the paper's values).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActorCriticParams {
+    /// Discount `gamma`. Default 0.40 (paper).
+    pub gamma: f64,
+    /// Critic learning rate `eta`. Default 0.15 (paper).
+    pub eta: f64,
+    /// Actor learning rate `delta`. Default 0.45 (paper).
+    pub delta: f64,
+}
+
+impl Default for ActorCriticParams {
+    fn default() -> Self {
+        Self {
+            gamma: 0.40,
+            eta: 0.15,
+            delta: 0.45,
+        }
+    }
+}
+
+/// The paper's actor-critic TD learner with Laplace's rule of succession for the policy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorCritic {
+    params: ActorCriticParams,
+    /// `V(s)`, starts at 0.
+    v: [f64; 3],
+    /// `C(a, s)` indexed `[s][a]`, starts at 0, kept `>= 0`.
+    c: [[f64; 3]; 3],
+}
+
+impl ActorCritic {
+    /// A fresh learner: `V = 0`, `C = 0`, so every policy is uniform.
+    pub fn new(params: ActorCriticParams) -> Self {
+        Self {
+            params,
+            v: [0.0; 3],
+            c: [[0.0; 3]; 3],
+        }
+    }
+    /// The actor's matrix row `C(., s)`.
+    pub fn c(&self, s: State) -> [f64; 3] {
+        self.c[s.index()]
+    }
+    /// The TD error the transition would produce, `e = r + gamma V(s_t) - V(s_{t-1})`.
+    pub fn td_error(&self, t: &Transition) -> f64 {
+        t.payoff + self.params.gamma * self.v[t.next.index()] - self.v[t.prev.index()]
+    }
+}
+
+impl Learner for ActorCritic {
+    fn name(&self) -> &str {
+        "actor-critic"
+    }
+    fn choose(&mut self, state: State, rng: &mut SimRng) -> Action {
+        sample(&self.policy(state), rng)
+    }
+    fn learn(&mut self, t: &Transition) {
+        // The TD error is computed once, from the values before either update.
+        let e = self.td_error(t);
+        self.v[t.prev.index()] += self.params.eta * e;
+        let c = &mut self.c[t.prev.index()][t.action.index()];
+        *c = (*c + self.params.delta * e).max(0.0);
+    }
+    fn policy(&self, s: State) -> [f64; 3] {
+        let c = self.c[s.index()];
+        let denom = c[0] + c[1] + c[2] + 3.0;
+        [
+            (c[0] + 1.0) / denom,
+            (c[1] + 1.0) / denom,
+            (c[2] + 1.0) / denom,
+        ]
+    }
+    fn values(&self) -> [f64; 3] {
+        self.v
+    }
+}
+
+/// The adaptive layer switched off: always `none`, learns nothing (the reactive-only ablation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NoLearner;
+
+impl Learner for NoLearner {
+    fn name(&self) -> &str {
+        "none"
+    }
+    fn choose(&mut self, _: State, _: &mut SimRng) -> Action {
+        Action::None
+    }
+    fn learn(&mut self, _: &Transition) {}
+    fn policy(&self, _: State) -> [f64; 3] {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// A uniform random policy over the three actions; learns nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UniformRandom;
+
+impl Learner for UniformRandom {
+    fn name(&self) -> &str {
+        "random"
+    }
+    fn choose(&mut self, s: State, rng: &mut SimRng) -> Action {
+        sample(&self.policy(s), rng)
+    }
+    fn learn(&mut self, _: &Transition) {}
+    fn policy(&self, _: State) -> [f64; 3] {
+        [1.0 / 3.0; 3]
+    }
+}
+
+/// A fixed partner that always takes the same action.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fixed {
+    action: Action,
+    name: &'static str,
+}
+
+impl Fixed {
+    /// Always `action`.
+    pub fn new(action: Action) -> Self {
+        let name = match action {
+            Action::GoHigh => "always-high",
+            Action::GoLow => "always-low",
+            Action::None => "always-none",
+        };
+        Self { action, name }
+    }
+}
+
+impl Learner for Fixed {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn choose(&mut self, _: State, _: &mut SimRng) -> Action {
+        self.action
+    }
+    fn learn(&mut self, _: &Transition) {}
+    fn policy(&self, _: State) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        p[self.action.index()] = 1.0;
+        p
+    }
+}
+
+/// A partner that alternates go-high and go-low every round, starting with go-high.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TurnTaker {
+    next_low: bool,
+}
+
+impl Learner for TurnTaker {
+    fn name(&self) -> &str {
+        "turn-taker"
+    }
+    fn choose(&mut self, _: State, _: &mut SimRng) -> Action {
+        let a = if self.next_low {
+            Action::GoLow
+        } else {
+            Action::GoHigh
+        };
+        self.next_low = !self.next_low;
+        a
+    }
+    fn learn(&mut self, _: &Transition) {}
+    fn policy(&self, _: State) -> [f64; 3] {
+        if self.next_low {
+            [0.0, 1.0, 0.0]
+        } else {
+            [1.0, 0.0, 0.0]
+        }
+    }
+}
+
+/// How a [`QLearning`] agent turns values into choices.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Exploration {
+    /// Boltzmann choice with temperature `tau > 0`.
+    Softmax {
+        /// Temperature.
+        tau: f64,
+    },
+    /// Greedy with probability `1 - epsilon`, uniform otherwise; ties in the greedy set shared.
+    EpsilonGreedy {
+        /// Exploration probability in `[0, 1]`.
+        epsilon: f64,
+    },
+}
+
+/// Constants of tabular Q-learning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QLearningParams {
+    /// Learning rate `alpha` in `[0, 1]`.
+    pub alpha: f64,
+    /// Discount `gamma` in `[0, 1]`.
+    pub gamma: f64,
+    /// Choice rule.
+    pub exploration: Exploration,
+}
+
+/// Tabular one-step Q-learning over the same states and actions as the actor-critic.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QLearning {
+    params: QLearningParams,
+    q: [[f64; 3]; 3],
+}
+
+impl QLearning {
+    /// A fresh learner with `Q = 0`.
+    pub fn new(params: QLearningParams) -> Self {
+        Self {
+            params,
+            q: [[0.0; 3]; 3],
+        }
+    }
+}
+
+impl Learner for QLearning {
+    fn name(&self) -> &str {
+        match self.params.exploration {
+            Exploration::Softmax { .. } => "q-softmax",
+            Exploration::EpsilonGreedy { .. } => "q-epsilon-greedy",
+        }
+    }
+    fn choose(&mut self, s: State, rng: &mut SimRng) -> Action {
+        sample(&self.policy(s), rng)
+    }
+    fn learn(&mut self, t: &Transition) {
+        let target = t.payoff + self.params.gamma * max3(self.q[t.next.index()]);
+        let q = &mut self.q[t.prev.index()][t.action.index()];
+        *q += self.params.alpha * (target - *q);
+    }
+    fn policy(&self, s: State) -> [f64; 3] {
+        let q = self.q[s.index()];
+        match self.params.exploration {
+            Exploration::Softmax { tau } => {
+                // Subtract the max before exponentiating so large payoffs cannot overflow.
+                let m = max3(q);
+                let e = q.map(|x| ((x - m) / tau).exp());
+                let z = e[0] + e[1] + e[2];
+                e.map(|x| x / z)
+            }
+            Exploration::EpsilonGreedy { epsilon } => {
+                let m = max3(q);
+                let best = q.map(|x| x == m);
+                let nb = best.iter().filter(|&&b| b).count() as f64;
+                let mut p = [epsilon / 3.0; 3];
+                for (pi, b) in p.iter_mut().zip(best) {
+                    if b {
+                        *pi += (1.0 - epsilon) / nb;
+                    }
+                }
+                p
+            }
+        }
+    }
+    fn values(&self) -> [f64; 3] {
+        self.q.map(max3)
+    }
+}
+
+fn max3(x: [f64; 3]) -> f64 {
+    x[0].max(x[1]).max(x[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn close(a: f64, b: f64) {
+        assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn td_update_matches_hand_computation() {
+        let mut ac = ActorCritic::new(ActorCriticParams::default());
+        // Round 1: tie -> got high (4). e = 4 + 0.4*0 - 0 = 4.
+        let t1 = Transition {
+            prev: State::Tie,
+            action: Action::GoHigh,
+            payoff: 4.0,
+            next: State::High,
+        };
+        close(ac.td_error(&t1), 4.0);
+        ac.learn(&t1);
+        close(ac.values()[State::Tie.index()], 0.6); // 0.15 * 4
+        close(ac.c(State::Tie)[0], 1.8); // 0.45 * 4
+        let p = ac.policy(State::Tie);
+        close(p[0], 2.8 / 4.8);
+        close(p[1], 1.0 / 4.8);
+        // Round 2: high -> tie (0), went high. e = 0 + 0.4*V(tie) - V(high) = 0.24.
+        let t2 = Transition {
+            prev: State::High,
+            action: Action::GoHigh,
+            payoff: 0.0,
+            next: State::Tie,
+        };
+        close(ac.td_error(&t2), 0.4 * 0.6);
+        ac.learn(&t2);
+        close(ac.values()[State::High.index()], 0.15 * 0.24);
+        close(ac.c(State::High)[0], 0.45 * 0.24);
+        // Round 3: tie -> low (1) after go-low. e = 1 + 0.4*V(low) - V(tie) = 1 - 0.6 = 0.4.
+        let t3 = Transition {
+            prev: State::Tie,
+            action: Action::GoLow,
+            payoff: 1.0,
+            next: State::Low,
+        };
+        close(ac.td_error(&t3), 0.4);
+        ac.learn(&t3);
+        close(ac.values()[State::Tie.index()], 0.6 + 0.15 * 0.4);
+        close(ac.c(State::Tie)[1], 0.45 * 0.4);
+    }
+
+    #[test]
+    fn actor_is_clipped_at_zero() {
+        let mut ac = ActorCritic::new(ActorCriticParams::default());
+        ac.learn(&Transition {
+            prev: State::Tie,
+            action: Action::None,
+            payoff: 4.0,
+            next: State::Tie,
+        });
+        // V(tie) = 0.6 now; a zero payoff from tie to tie: e = 0 + 0.24 - 0.6 = -0.36.
+        ac.learn(&Transition {
+            prev: State::Tie,
+            action: Action::GoLow,
+            payoff: 0.0,
+            next: State::Tie,
+        });
+        assert_eq!(ac.c(State::Tie)[1], 0.0);
+        let p = ac.policy(State::Tie);
+        close(p.iter().sum::<f64>(), 1.0);
+    }
+
+    #[test]
+    fn fresh_policy_is_uniform_and_reliance_two_thirds() {
+        let ac = ActorCritic::new(ActorCriticParams::default());
+        for s in State::ALL {
+            for p in ac.policy(s) {
+                close(p, 1.0 / 3.0);
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_follows_the_policy() {
+        let mut rng = SimRng::seed_from_u64(11);
+        let p = [0.5, 0.3, 0.2];
+        let mut n = [0usize; 3];
+        for _ in 0..30_000 {
+            n[sample(&p, &mut rng).index()] += 1;
+        }
+        for i in 0..3 {
+            let f = n[i] as f64 / 30_000.0;
+            assert!((f - p[i]).abs() < 0.01, "{i}: {f}");
+        }
+        assert_eq!(sample(&[0.0, 0.0, 1.0], &mut rng), Action::None);
+    }
+
+    #[test]
+    fn q_learning_update_and_policies() {
+        let mut q = QLearning::new(QLearningParams {
+            alpha: 0.5,
+            gamma: 0.4,
+            exploration: Exploration::EpsilonGreedy { epsilon: 0.3 },
+        });
+        q.learn(&Transition {
+            prev: State::Tie,
+            action: Action::GoLow,
+            payoff: 2.0,
+            next: State::Low,
+        });
+        close(q.values()[State::Tie.index()], 1.0);
+        let p = q.policy(State::Tie);
+        close(p[1], 0.1 + 0.7);
+        close(p[0], 0.1);
+        let q = QLearning::new(QLearningParams {
+            alpha: 0.5,
+            gamma: 0.4,
+            exploration: Exploration::Softmax { tau: 0.5 },
+        });
+        close(q.policy(State::High).iter().sum::<f64>(), 1.0);
+    }
+
+    #[test]
+    fn turn_taker_alternates() {
+        let mut t = TurnTaker::default();
+        let mut rng = SimRng::seed_from_u64(0);
+        let a: Vec<_> = (0..4).map(|_| t.choose(State::Tie, &mut rng)).collect();
+        assert_eq!(
+            a,
+            [Action::GoHigh, Action::GoLow, Action::GoHigh, Action::GoLow]
+        );
+    }
+}

@@ -1,0 +1,373 @@
+//! The body of a CRL agent: a differential-drive disc (Braitenberg vehicle) in the plane, its six
+//! proximity sensors with seeded Gaussian noise, and the body-body contact that keeps two discs
+//! from interpenetrating.
+//!
+//! Key types: [`Pose`] (position and unit heading), [`DriveParams`] with [`step_drive`],
+//! [`SensorParams`] with [`sense`] producing a [`Percept`], and [`resolve_contact`].
+//!
+//! This crate knows nothing of reward spots as game objects, payoffs, behaviours or learning: a
+//! sensor sees an emitter position, a wheel sees a command. See SPEC section 2.
+
+use glam::DVec2;
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+/// The random number generator every stochastic part of the toolkit takes by injection.
+pub type SimRng = rand_pcg::Pcg64Mcg;
+
+/// Position and heading of a body.
+///
+/// The heading is kept as a unit vector rather than an angle: mirrored starts then stay exactly
+/// mirrored in floating point (no `cos(pi - a) != -cos(a)` rounding), which the ballistic
+/// equivalence test relies on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Centre of the disc, arena units.
+    pub position: DVec2,
+    /// Unit vector the body faces.
+    pub heading: DVec2,
+}
+
+impl Pose {
+    /// A pose from a position and a heading angle in radians (0 = +x, counter-clockwise).
+    pub fn new(position: DVec2, heading_rad: f64) -> Self {
+        let (s, c) = heading_rad.sin_cos();
+        Self {
+            position,
+            heading: DVec2::new(c, s),
+        }
+    }
+
+    /// A pose at `position` facing `target` (keeps `fallback` heading if they coincide).
+    pub fn facing(position: DVec2, target: DVec2, fallback: DVec2) -> Self {
+        let d = target - position;
+        let heading = d.try_normalize().unwrap_or(fallback);
+        Self { position, heading }
+    }
+
+    /// Heading angle in radians in (-pi, pi].
+    pub fn heading_rad(&self) -> f64 {
+        self.heading.y.atan2(self.heading.x)
+    }
+}
+
+/// Left and right wheel commands of the differential drive (dimensionless motor units).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelCommand {
+    /// Left motor `m_l`.
+    pub left: f64,
+    /// Right motor `m_r`.
+    pub right: f64,
+}
+
+/// Differential-drive gains: `v = k_v (m_l + m_r)`, `omega = k_w (m_r - m_l)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveParams {
+    /// Linear gain, arena units per second per motor unit. Default 19.7 [ref-2017, settled Box2D].
+    pub k_v: f64,
+    /// Angular gain, radians per second per motor unit. Default 20 [ref-2017, settled Box2D].
+    pub k_w: f64,
+}
+
+impl Default for DriveParams {
+    fn default() -> Self {
+        Self {
+            k_v: 19.7,
+            k_w: 20.0,
+        }
+    }
+}
+
+/// Advance a pose by one step of `dt` seconds under wheel command `cmd`.
+///
+/// Midpoint integration: turn half the step's rotation, translate the full step along the new
+/// heading, turn the other half. For a constant command this follows the arc to second order; with
+/// `m_l == m_r` it is an exact straight line. The heading is renormalised every step so that
+/// rounding never lets it drift off the unit circle.
+#[inline]
+pub fn step_drive(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64) {
+    let v = p.k_v * (cmd.left + cmd.right);
+    let omega = p.k_w * (cmd.right - cmd.left);
+    if omega == 0.0 {
+        pose.position += pose.heading * (v * dt);
+        return;
+    }
+    let (s, c) = (0.5 * omega * dt).sin_cos();
+    let rot = DVec2::new(c, s);
+    let mid = rot.rotate(pose.heading);
+    pose.position += mid * (v * dt);
+    let h = rot.rotate(mid);
+    pose.heading = h * h.length_recip();
+}
+
+/// One left/right sensor pair reading.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SensorPair {
+    /// The sensor at `+alpha` from the heading.
+    pub left: f64,
+    /// The sensor at `-alpha` from the heading.
+    pub right: f64,
+}
+
+/// The six proximity sensors of SPEC section 2.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Percept {
+    /// High-spot sensors `s^H`.
+    pub high: SensorPair,
+    /// Low-spot sensors `s^L`.
+    pub low: SensorPair,
+    /// Other-agent sensors `s^A`.
+    pub agent: SensorPair,
+}
+
+/// Sensor geometry and noise. Angles in radians here; the experiment file gives degrees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorParams {
+    /// Range `R`, arena units: activation falls linearly to 0 at this distance. Default 6.5 [ref-2017].
+    pub range: f64,
+    /// Half-angle of the agent sensor pair, radians. Default 22.5 deg [ref-2017].
+    pub agent_angle: f64,
+    /// Half-angle of the high-spot sensor pair, radians. Default 22.5 deg [ref-2017].
+    pub high_angle: f64,
+    /// Half-angle of the low-spot sensor pair, radians. Default 67.5 deg [ref-2017].
+    pub low_angle: f64,
+    /// Standard deviation of the Gaussian noise on agent sensors. Default 0.05 [ref-2017].
+    pub agent_noise: f64,
+    /// Standard deviation of the Gaussian noise on spot sensors. Default 0.025 [ref-2017].
+    pub spot_noise: f64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        Self {
+            range: 6.5,
+            agent_angle: 22.5f64.to_radians(),
+            high_angle: 22.5f64.to_radians(),
+            low_angle: 67.5f64.to_radians(),
+            agent_noise: 0.05,
+            spot_noise: 0.025,
+        }
+    }
+}
+
+/// Activation of one sensor for an emitter at distance `d` and angle `phi` (radians, any sign)
+/// between the sensor's direction and the direction to the emitter:
+/// `s = max(0, 1 - d / R) * (1 - |phi| / pi)`. `phi` must lie in `[-pi, pi]`.
+#[inline]
+pub fn activation(d: f64, phi: f64, range: f64) -> f64 {
+    let prox = 1.0 - d / range;
+    if prox <= 0.0 {
+        return 0.0;
+    }
+    prox * (1.0 - phi.abs() * std::f64::consts::FRAC_1_PI)
+}
+
+/// Wrap an angle into `[-pi, pi]`.
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI {
+        a - TAU
+    } else if a < -PI {
+        a + TAU
+    } else {
+        a
+    }
+}
+
+/// Noiseless reading of a left/right pair at half-angle `alpha` for an emitter at `emitter`.
+///
+/// The emitter's bearing relative to the heading (positive = to the left) is computed once; the
+/// left sensor points at `+alpha`, so its angle to the emitter is `bearing - alpha`, the right's
+/// `bearing + alpha`.
+#[inline]
+pub fn sense_pair(pose: &Pose, emitter: DVec2, alpha: f64, range: f64) -> SensorPair {
+    let w = emitter - pose.position;
+    let d = w.length();
+    if d >= range {
+        return SensorPair::default();
+    }
+    let h = pose.heading;
+    let bearing = h.perp_dot(w).atan2(h.dot(w));
+    SensorPair {
+        left: activation(d, wrap_angle(bearing - alpha), range),
+        right: activation(d, wrap_angle(bearing + alpha), range),
+    }
+}
+
+/// Read all six sensors, each with fresh Gaussian noise drawn from `rng`.
+///
+/// Noise is added to every sensor every step, also when the emitter is out of range, and the
+/// reading is not clipped at 0 (our choice, `docs/model.md`): the noise stays unbiased.
+/// Draw order is fixed (high l/r, low l/r, agent l/r) so a seed gives one trajectory.
+#[inline]
+pub fn sense(
+    pose: &Pose,
+    high: DVec2,
+    low: DVec2,
+    other: DVec2,
+    p: &SensorParams,
+    rng: &mut SimRng,
+) -> Percept {
+    let mut n = || -> f64 { rng.sample(StandardNormal) };
+    let h = sense_pair(pose, high, p.high_angle, p.range);
+    let l = sense_pair(pose, low, p.low_angle, p.range);
+    let a = sense_pair(pose, other, p.agent_angle, p.range);
+    Percept {
+        high: SensorPair {
+            left: h.left + p.spot_noise * n(),
+            right: h.right + p.spot_noise * n(),
+        },
+        low: SensorPair {
+            left: l.left + p.spot_noise * n(),
+            right: l.right + p.spot_noise * n(),
+        },
+        agent: SensorPair {
+            left: a.left + p.agent_noise * n(),
+            right: a.right + p.agent_noise * n(),
+        },
+    }
+}
+
+/// Separate two discs whose centres are closer than `min_distance` (the sum of their radii).
+///
+/// Each centre moves half the overlap along the line between them, so after the call they touch
+/// and do not overlap. Coincident centres are pushed apart along x (a deterministic choice).
+/// Returns whether there was contact.
+#[inline]
+pub fn resolve_contact(a: &mut DVec2, b: &mut DVec2, min_distance: f64) -> bool {
+    let d = *b - *a;
+    let dist2 = d.length_squared();
+    if dist2 >= min_distance * min_distance {
+        return false;
+    }
+    let dist = dist2.sqrt();
+    let n = if dist > 0.0 { d / dist } else { DVec2::X };
+    let push = 0.5 * (min_distance - dist);
+    *a -= n * push;
+    *b += n * push;
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use std::f64::consts::PI;
+
+    fn close(a: f64, b: f64) {
+        assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn activation_at_known_geometry() {
+        // On axis at half range: 0.5 * 1.
+        close(activation(3.25, 0.0, 6.5), 0.5);
+        // Directly behind at distance 0: 1 * 0.
+        close(activation(0.0, PI, 6.5), 0.0);
+        // 90 degrees off at a quarter range: 0.75 * 0.5.
+        close(activation(6.5 / 4.0, PI / 2.0, 6.5), 0.375);
+        // Out of range.
+        close(activation(7.0, 0.0, 6.5), 0.0);
+    }
+
+    #[test]
+    fn pair_sees_emitter_on_the_left_more_with_left_sensor() {
+        let pose = Pose::new(DVec2::ZERO, 0.0);
+        let alpha = 22.5f64.to_radians();
+        // Emitter straight ahead at distance 2: both sensors are alpha off.
+        let p = sense_pair(&pose, DVec2::new(2.0, 0.0), alpha, 6.5);
+        let expect = (1.0 - 2.0 / 6.5) * (1.0 - alpha / PI);
+        close(p.left, expect);
+        close(p.right, expect);
+        // Emitter at 90 degrees to the left at distance 2.
+        let p = sense_pair(&pose, DVec2::new(0.0, 2.0), alpha, 6.5);
+        close(p.left, (1.0 - 2.0 / 6.5) * (1.0 - (PI / 2.0 - alpha) / PI));
+        close(p.right, (1.0 - 2.0 / 6.5) * (1.0 - (PI / 2.0 + alpha) / PI));
+        assert!(p.left > p.right);
+        // Directly behind: angle wraps, both sensors pi - alpha away.
+        let p = sense_pair(&pose, DVec2::new(-2.0, 0.0), alpha, 6.5);
+        close(p.left, (1.0 - 2.0 / 6.5) * (alpha / PI));
+        close(p.right, p.left);
+    }
+
+    #[test]
+    fn noise_has_the_configured_spread_and_comes_from_the_rng() {
+        let pose = Pose::new(DVec2::ZERO, 0.0);
+        let far = DVec2::new(100.0, 0.0);
+        let params = SensorParams::default();
+        let mut rng = SimRng::seed_from_u64(7);
+        let n = 20_000;
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for _ in 0..n {
+            let p = sense(&pose, far, far, far, &params, &mut rng);
+            s1 += p.agent.left;
+            s2 += p.agent.left * p.agent.left;
+        }
+        let mean = s1 / n as f64;
+        let sd = (s2 / n as f64 - mean * mean).sqrt();
+        assert!(mean.abs() < 0.002, "mean {mean}");
+        assert!((sd - 0.05).abs() < 0.002, "sd {sd}");
+        let mut a = SimRng::seed_from_u64(3);
+        let mut b = SimRng::seed_from_u64(3);
+        assert_eq!(
+            sense(&pose, far, far, far, &params, &mut a),
+            sense(&pose, far, far, far, &params, &mut b)
+        );
+    }
+
+    #[test]
+    fn straight_drive_covers_v_dt() {
+        let mut pose = Pose::new(DVec2::ZERO, 0.0);
+        let p = DriveParams::default();
+        let cmd = WheelCommand {
+            left: 0.3,
+            right: 0.3,
+        };
+        for _ in 0..100 {
+            step_drive(&mut pose, cmd, &p, 0.002);
+        }
+        close(pose.position.x, 19.7 * 0.6 * 0.2);
+        close(pose.position.y, 0.0);
+    }
+
+    #[test]
+    fn pure_rotation_turns_by_omega_dt_and_keeps_unit_heading() {
+        let mut pose = Pose::new(DVec2::ZERO, 0.0);
+        let p = DriveParams::default();
+        let cmd = WheelCommand {
+            left: -0.01,
+            right: 0.01,
+        };
+        for _ in 0..250 {
+            step_drive(&mut pose, cmd, &p, 0.002);
+        }
+        // omega = 20 * 0.02 = 0.4 rad/s for 0.5 s.
+        assert!((pose.heading_rad() - 0.2).abs() < 1e-9);
+        close(pose.heading.length(), 1.0);
+        close(pose.position.length(), 0.0);
+    }
+
+    #[test]
+    fn positive_right_minus_left_turns_left() {
+        let mut pose = Pose::new(DVec2::ZERO, 0.0);
+        let cmd = WheelCommand {
+            left: 0.2,
+            right: 0.4,
+        };
+        step_drive(&mut pose, cmd, &DriveParams::default(), 0.01);
+        assert!(pose.heading.y > 0.0 && pose.position.y > 0.0);
+    }
+
+    #[test]
+    fn contact_separates_to_exact_touch() {
+        let mut a = DVec2::new(0.0, 0.0);
+        let mut b = DVec2::new(0.5, 0.0);
+        assert!(resolve_contact(&mut a, &mut b, 0.96));
+        close(a.distance(b), 0.96);
+        close(a.x, -0.23);
+        let mut c = DVec2::new(0.0, 0.0);
+        let mut d = DVec2::new(2.0, 0.0);
+        assert!(!resolve_contact(&mut c, &mut d, 0.96));
+    }
+}

@@ -1,0 +1,21 @@
+//! The orchestrator of the CRL toolkit: it composes the layer crates into agents, owns the
+//! simulation loop, runs the conditions of a TOML experiment over seeded dyads in parallel, and
+//! writes the results (`rounds.csv`, `dyads.csv`, `policies.csv`, `summary.json`).
+//!
+//! Key items: [`config::Experiment`] (the experiment file), [`registry::Registry`] (learners by
+//! name), [`sim`] (the round and dyad loop, [`sim::build_agents`]), [`run::run_experiment`], and
+//! [`score`] (the bridge to the metrics crate, shared with the human data).
+//!
+//! This is the only crate that reads TOML, touches the file system or knows about threads.
+
+pub mod config;
+pub mod registry;
+pub mod run;
+pub mod score;
+pub mod seed;
+pub mod sim;
+pub mod summary;
+
+pub use config::{ConfigError, Experiment};
+pub use registry::Registry;
+pub use run::{RunError, RunOptions, run_experiment};

@@ -1,0 +1,117 @@
+//! The `crl` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use crl::{Experiment, Registry, RunOptions, run_experiment};
+
+#[derive(Parser)]
+#[command(
+    name = "crl",
+    version,
+    about = "Control-based Reinforcement Learning: embodied Battle of the Exes"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run an experiment file and write its results.
+    Run {
+        /// The experiment TOML, for example experiments/paper.toml.
+        config: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Experiment seed (overrides [experiment].seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Dyads in every condition (overrides each condition's count).
+        #[arg(long)]
+        dyads: Option<u32>,
+        /// Override any parameter by its dotted path, for example body.dt=0.001. Repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Overwrite existing results in --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Validate an experiment file without running it.
+    Check {
+        /// The experiment TOML.
+        config: PathBuf,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Run {
+            config,
+            out,
+            seed,
+            threads,
+            dyads,
+            set,
+            force,
+        } => {
+            let mut exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
+            if let Some(s) = seed {
+                exp.experiment.seed = s;
+            }
+            if let Some(d) = dyads {
+                if d == 0 {
+                    return Err("--dyads 0: at least 1 dyad".into());
+                }
+                exp.set_dyads(d);
+            }
+            let registry = Registry::builtin();
+            let mut opts = RunOptions::new(out.clone());
+            opts.threads = threads;
+            opts.force = force;
+            let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
+            print!("{}", summary.table());
+            println!("results in {}", out.display());
+            Ok(())
+        }
+        Command::Check { config, set } => {
+            let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
+            let registry = Registry::builtin();
+            for c in &exp.conditions {
+                crl::sim::build_agents(&exp, c, &registry)
+                    .map_err(|e| format!("{}: condition `{}`: {e}", config.display(), c.name))?;
+            }
+            println!(
+                "{}: ok ({} conditions)",
+                config.display(),
+                exp.conditions.len()
+            );
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,421 @@
+//! Running an experiment: every condition's dyads in parallel, results streamed to disk in dyad
+//! order, so the bytes written do not depend on the thread count and memory does not grow with
+//! the number of rounds.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crl_adaptive::{Action, State};
+use crl_metrics::Code;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::config::{ConditionSection, Experiment};
+use crate::registry::Registry;
+use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
+use crate::seed;
+use crate::sim::{DyadRecord, World, build_agents, simulate_dyad};
+use crate::summary::{ConditionSummary, PayoffJson, Summary};
+
+/// What can go wrong in a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Writing results failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The output directory already holds results.
+    #[error("{0}: already holds results (summary.json); pass --force to overwrite")]
+    Exists(PathBuf),
+    /// A learner could not be built.
+    #[error("condition `{condition}`: {message}")]
+    Learner {
+        /// The condition.
+        condition: String,
+        /// The registry's message.
+        message: String,
+    },
+    /// The thread pool could not be built.
+    #[error("thread pool: {0}")]
+    Threads(String),
+}
+
+/// Options of a run beyond the experiment file.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Overwrite existing results.
+    pub force: bool,
+    /// Dyads per parallel batch: bounds memory (rows are written after every batch).
+    pub batch: usize,
+}
+
+impl RunOptions {
+    /// Defaults for `out`.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            threads: 0,
+            force: false,
+            batch: 1024,
+        }
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// One row of `rounds.csv`.
+#[derive(Serialize)]
+struct RoundRow<'a> {
+    condition: &'a str,
+    dyad: u32,
+    round: u32,
+    high_at: &'static str,
+    action_1: &'static str,
+    action_2: &'static str,
+    state_1: &'static str,
+    state_2: &'static str,
+    payoff_1: f64,
+    payoff_2: f64,
+    outcome: &'static str,
+    direction: &'static str,
+    steps: u32,
+    replays: u32,
+    timeout: bool,
+}
+
+/// One row of `dyads.csv`.
+#[derive(Serialize)]
+struct DyadRow<'a> {
+    condition: &'a str,
+    dyad: u32,
+    seed: u64,
+    learner_1: &'a str,
+    learner_2: &'a str,
+    rounds: usize,
+    efficiency: f64,
+    fairness: f64,
+    stability: f64,
+    stability_encoding: &'static str,
+    reliance_1: f64,
+    reliance_2: f64,
+    high_1: usize,
+    high_2: usize,
+    ties: usize,
+    timeouts: usize,
+    replays: u32,
+    convergence: f64,
+}
+
+/// One row of `policies.csv`: a player's final `P(a|s)` and `V(s)` for one state.
+#[derive(Serialize)]
+struct PolicyRow<'a> {
+    condition: &'a str,
+    dyad: u32,
+    player: u8,
+    learner: &'a str,
+    state: &'static str,
+    p_go_high: f64,
+    p_go_low: f64,
+    p_none: f64,
+    value: f64,
+}
+
+struct Writers {
+    rounds: csv::Writer<BufWriter<File>>,
+    dyads: csv::Writer<BufWriter<File>>,
+    policies: csv::Writer<BufWriter<File>>,
+}
+
+/// Result files of a run, in the order they are written.
+pub const OUTPUT_FILES: [&str; 4] = ["rounds.csv", "dyads.csv", "policies.csv", "summary.json"];
+
+fn part(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("{name}.part"))
+}
+
+/// The model's per-round records as the metrics see them.
+pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
+    d.rounds
+        .iter()
+        .map(|r| RoundOutcome {
+            high_winner: r.high_winner,
+            top_taker: r.top_taker,
+            points: r.payoffs[0] + r.payoffs[1],
+        })
+        .collect()
+}
+
+/// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv` and
+/// `summary.json` into `opts.out`. Files are written under a `.part` name and renamed when
+/// complete, `summary.json` last, so a directory with a `summary.json` is complete.
+pub fn run_experiment(
+    exp: &Experiment,
+    registry: &Registry,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
+    let out = &opts.out;
+    if out.join("summary.json").exists() && !opts.force {
+        return Err(RunError::Exists(out.clone()));
+    }
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    for name in OUTPUT_FILES {
+        let p = out.join(name);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    // Build one pair per condition up front so a bad learner name fails before any work.
+    for c in &exp.conditions {
+        build_agents(exp, c, registry).map_err(|message| RunError::Learner {
+            condition: c.name.clone(),
+            message,
+        })?;
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| RunError::Threads(e.to_string()))?;
+    let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>, RunError> {
+        let p = part(out, name);
+        let f = File::create(&p).map_err(io(&p))?;
+        Ok(csv::Writer::from_writer(BufWriter::with_capacity(
+            1 << 20,
+            f,
+        )))
+    };
+    let mut w = Writers {
+        rounds: open("rounds.csv")?,
+        dyads: open("dyads.csv")?,
+        policies: open("policies.csv")?,
+    };
+    let mut conditions = Vec::new();
+    let mut accs = Vec::new();
+    for cond in &exp.conditions {
+        let _span = tracing::info_span!("condition", name = %cond.name).entered();
+        let acc = run_condition(exp, cond, registry, &pool, opts.batch.max(1), &mut w, out)?;
+        conditions.push(ConditionSummary::new(cond, acc.metrics(), &acc));
+        accs.push(acc);
+        tracing::info!(condition = %cond.name, "done");
+    }
+    for (name, wr) in [
+        ("rounds.csv", &mut w.rounds),
+        ("dyads.csv", &mut w.dyads),
+        ("policies.csv", &mut w.policies),
+    ] {
+        let p = part(out, name);
+        wr.flush().map_err(io(&p))?;
+    }
+    drop(w);
+    for name in ["rounds.csv", "dyads.csv", "policies.csv"] {
+        let from = part(out, name);
+        std::fs::rename(&from, out.join(name)).map_err(io(&from))?;
+    }
+    let mut summary = Summary::new(&exp.experiment.name, exp.experiment.seed, conditions);
+    summary.add_model_tests(&exp.conditions, &accs);
+    summary.write(out).map_err(io(out))?;
+    Ok(summary)
+}
+
+fn run_condition(
+    exp: &Experiment,
+    cond: &ConditionSection,
+    registry: &Registry,
+    pool: &rayon::ThreadPool,
+    batch: usize,
+    w: &mut Writers,
+    out: &Path,
+) -> Result<ConditionAccumulator, RunError> {
+    let world = World::new(exp, cond);
+    let mut acc = ConditionAccumulator::default();
+    let mut start = 0u32;
+    while start < cond.dyads {
+        let end = cond.dyads.min(start.saturating_add(batch as u32));
+        let dyads: Vec<DyadRecord> = pool.install(|| {
+            (start..end)
+                .into_par_iter()
+                .map(|d| {
+                    let agents = build_agents(exp, cond, registry).expect("checked before the run");
+                    let s = seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
+                    simulate_dyad(&world, agents, cond.rounds, d, s, &mut ())
+                })
+                .collect()
+        });
+        for d in &dyads {
+            write_dyad(cond, d, &mut acc, w, out)?;
+        }
+        start = end;
+    }
+    Ok(acc)
+}
+
+fn write_dyad(
+    cond: &ConditionSection,
+    d: &DyadRecord,
+    acc: &mut ConditionAccumulator,
+    w: &mut Writers,
+    out: &Path,
+) -> Result<(), RunError> {
+    let csv_err = |name: &str| {
+        let p = part(out, name);
+        move |e: csv::Error| RunError::Io {
+            path: p,
+            source: std::io::Error::other(e),
+        }
+    };
+    for r in &d.rounds {
+        w.rounds
+            .serialize(RoundRow {
+                condition: &cond.name,
+                dyad: d.dyad,
+                round: r.round,
+                high_at: r.high_at.as_str(),
+                action_1: r.actions[0].as_str(),
+                action_2: r.actions[1].as_str(),
+                state_1: r.states[0].as_str(),
+                state_2: r.states[1].as_str(),
+                payoff_1: r.payoffs[0],
+                payoff_2: r.payoffs[1],
+                outcome: Code::of_player(r.high_winner).as_str(),
+                direction: Code::of_player(r.top_taker).as_str(),
+                steps: r.steps,
+                replays: r.replays,
+                timeout: r.timeout,
+            })
+            .map_err(csv_err("rounds.csv"))?;
+    }
+    let score = score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low);
+    acc.add(&score);
+    let n = d.rounds.len();
+    let adaptive = [0, 1].map(|p| {
+        d.rounds
+            .iter()
+            .filter(|r| r.actions[p].is_adaptive())
+            .count()
+    });
+    acc.add_reliance(adaptive[0], n);
+    acc.add_reliance(adaptive[1], n);
+    let timeouts = d.rounds.iter().filter(|r| r.timeout).count();
+    let replays: u32 = d.rounds.iter().map(|r| r.replays).sum();
+    acc.timeouts += timeouts as u64;
+    acc.replays += replays as u64;
+    w.dyads
+        .serialize(DyadRow {
+            condition: &cond.name,
+            dyad: d.dyad,
+            seed: d.seed,
+            learner_1: &d.learners[0],
+            learner_2: &d.learners[1],
+            rounds: n,
+            efficiency: score.efficiency,
+            fairness: score.fairness,
+            stability: score.stability.mean(),
+            stability_encoding: score.stability.encoding.as_str(),
+            reliance_1: crl_metrics::adaptive_reliance(adaptive[0], n),
+            reliance_2: crl_metrics::adaptive_reliance(adaptive[1], n),
+            high_1: score.highs[0],
+            high_2: score.highs[1],
+            ties: score.ties,
+            timeouts,
+            replays,
+            convergence: d.convergence,
+        })
+        .map_err(csv_err("dyads.csv"))?;
+    for (p, snap) in d.snapshots.iter().enumerate() {
+        for s in State::ALL {
+            let pr = snap.policy[s.index()];
+            w.policies
+                .serialize(PolicyRow {
+                    condition: &cond.name,
+                    dyad: d.dyad,
+                    player: p as u8 + 1,
+                    learner: &d.learners[p],
+                    state: s.as_str(),
+                    p_go_high: pr[Action::GoHigh.index()],
+                    p_go_low: pr[Action::GoLow.index()],
+                    p_none: pr[Action::None.index()],
+                    value: snap.values[s.index()],
+                })
+                .map_err(csv_err("policies.csv"))?;
+        }
+    }
+    Ok(())
+}
+
+/// Metrics of a condition run in memory without writing anything (tests, sweeps of dt).
+pub fn condition_metrics(
+    exp: &Experiment,
+    cond: &ConditionSection,
+    registry: &Registry,
+) -> Result<(MetricSummary, ConditionAccumulator), String> {
+    let world = World::new(exp, cond);
+    let dyads: Vec<DyadRecord> = (0..cond.dyads)
+        .into_par_iter()
+        .map(|d| {
+            let agents = build_agents(exp, cond, registry)?;
+            let s = seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
+            Ok(simulate_dyad(&world, agents, cond.rounds, d, s, &mut ()))
+        })
+        .collect::<Result<_, String>>()?;
+    let mut acc = ConditionAccumulator::default();
+    for d in &dyads {
+        acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
+        let n = d.rounds.len();
+        for p in 0..2 {
+            acc.add_reliance(
+                d.rounds
+                    .iter()
+                    .filter(|r| r.actions[p].is_adaptive())
+                    .count(),
+                n,
+            );
+        }
+    }
+    Ok((acc.metrics(), acc))
+}
+
+impl ConditionSummary {
+    /// The summary entry of a model condition.
+    pub fn new(c: &ConditionSection, m: MetricSummary, acc: &ConditionAccumulator) -> Self {
+        ConditionSummary {
+            name: c.name.clone(),
+            model: c.model.as_str().to_owned(),
+            mode: c.model.mode().as_str().to_owned(),
+            payoff: PayoffJson {
+                high: c.payoff.high,
+                low: c.payoff.low,
+            },
+            rounds: c.rounds,
+            dyads: c.dyads,
+            efficiency: m.efficiency,
+            fairness: m.fairness,
+            stability: m.stability,
+            adaptive_reliance: m.adaptive_reliance,
+            replays: acc.replays,
+            timeouts: acc.timeouts,
+            direction_encoding_dyads: acc.direction_kept,
+        }
+    }
+}
+
+/// Flush helper for writers that are not csv.
+pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("part");
+    let mut f = File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    std::fs::rename(tmp, path)
+}

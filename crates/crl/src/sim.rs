@@ -1,0 +1,405 @@
+//! The simulation loop: one round in the arena, one dyad's rounds, and the composition of a
+//! condition's model from the layers.
+//!
+//! The loop is generic over a [`StepObserver`] (the no-op `()` costs nothing) and does not
+//! allocate per step. The order inside a step is fixed: both agents sense (noise drawn for player
+//! 1 then player 2), both compute wheels, both move, contact is resolved, the rules judge.
+
+use crl_adaptive::{Action, Learner, NoLearner, State, Transition};
+use crl_body::{DriveParams, Pose, SensorParams, resolve_contact, sense, step_drive};
+use crl_game::{Arena, Layout, Location, Payoffs, Resolution, TimeoutPolicy, judge};
+use crl_inhibitor::{Inhibitor, PaperBridge};
+use crl_reactive::{Braitenberg, ForwardOnly, ReactiveController};
+use glam::DVec2;
+use rand::Rng;
+
+use crate::config::{ConditionSection, Experiment, Model};
+use crate::registry::{LearnerContext, Registry};
+use crate::seed::{self, SimRng, Stream};
+
+/// Everything about the arena and physics of a condition that does not change during a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct World {
+    /// Spots, reach and tie radii.
+    pub arena: Arena,
+    /// Start poses of player 1 and player 2.
+    pub starts: [Pose; 2],
+    /// Sum of the two body radii: the closest two centres may come.
+    pub contact_distance: f64,
+    /// Drive gains.
+    pub drive: DriveParams,
+    /// Sensor geometry and noise.
+    pub sensors: SensorParams,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps before a timeout.
+    pub max_steps: u32,
+    /// Spot payoffs.
+    pub payoffs: Payoffs,
+    /// Timeout policy.
+    pub timeout_policy: TimeoutPolicy,
+    /// Consecutive replays before a timeout counts as a tie.
+    pub max_replays: u32,
+}
+
+impl World {
+    /// The world of a condition of an experiment.
+    pub fn new(exp: &Experiment, cond: &ConditionSection) -> Self {
+        let a = &exp.arena;
+        let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
+        let s = &exp.sensors;
+        Self {
+            arena: Arena {
+                top: v(a.top),
+                bottom: v(a.bottom),
+                reach_radius: a.reach_radius,
+                tie_radius: a.tie_radius,
+            },
+            starts: [
+                Pose::new(v(a.start_1), a.heading_1_deg.to_radians()),
+                Pose::new(v(a.start_2), a.heading_2_deg.to_radians()),
+            ],
+            contact_distance: 2.0 * a.body_radius,
+            drive: DriveParams {
+                k_v: exp.body.k_v,
+                k_w: exp.body.k_w,
+            },
+            sensors: SensorParams {
+                range: s.range,
+                agent_angle: s.agent_angle_deg.to_radians(),
+                high_angle: s.high_angle_deg.to_radians(),
+                low_angle: s.low_angle_deg.to_radians(),
+                agent_noise: s.agent_noise,
+                spot_noise: s.spot_noise,
+            },
+            dt: exp.body.dt,
+            max_steps: exp.max_steps(),
+            payoffs: cond.payoff,
+            timeout_policy: exp.rounds.timeout_policy,
+            max_replays: exp.rounds.max_replays,
+        }
+    }
+}
+
+/// How a body starts a round.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Launch {
+    /// From its start pose; the controller steers (dynamic).
+    FromStart,
+    /// Turned at the start to face the spot its action names (`none`: a spot drawn uniformly from
+    /// the game stream), then left to its controller (ballistic and adaptive-only).
+    AimAtChoice,
+}
+
+/// One agent: the three layers and how it launches.
+pub struct Agent {
+    /// Adaptive layer.
+    pub learner: Box<dyn Learner>,
+    /// Reactive layer.
+    pub controller: Box<dyn ReactiveController>,
+    /// Inhibitor bridge.
+    pub inhibitor: Box<dyn Inhibitor>,
+    /// Launch rule.
+    pub launch: Launch,
+}
+
+/// Build the two agents of a condition's model: the ablations are values here, not branches in
+/// the loop.
+pub fn build_agents(
+    exp: &Experiment,
+    cond: &ConditionSection,
+    registry: &Registry,
+) -> Result<[Agent; 2], String> {
+    let names = exp.learners_for(cond);
+    let mk = |player: usize| -> Result<Agent, String> {
+        let learner: Box<dyn Learner> = match cond.model {
+            Model::ReactiveOnly => Box::new(NoLearner),
+            _ => registry.make(
+                &names[player],
+                &LearnerContext {
+                    params: exp.adaptive.params.get(&names[player]),
+                    actor_critic: exp.adaptive.actor_critic,
+                    payoffs: cond.payoff,
+                    player,
+                },
+            )?,
+        };
+        let params = exp.reactive.params();
+        let (controller, launch): (Box<dyn ReactiveController>, Launch) = match cond.model {
+            Model::Crl | Model::ReactiveOnly => (
+                Box::new(Braitenberg::new(
+                    params,
+                    exp.reactive.payoff_scale(&cond.payoff),
+                )),
+                Launch::FromStart,
+            ),
+            Model::TdLearning | Model::AdaptiveOnly => (
+                Box::new(ForwardOnly {
+                    forward: params.forward,
+                }),
+                Launch::AimAtChoice,
+            ),
+        };
+        Ok(Agent {
+            learner,
+            controller,
+            inhibitor: Box::new(PaperBridge),
+            launch,
+        })
+    };
+    Ok([mk(0)?, mk(1)?])
+}
+
+/// Watches a round step by step (trajectory recording, golden hashes). `()` watches nothing.
+pub trait StepObserver {
+    /// Called once per round before the first step with the start poses.
+    fn round_start(&mut self, _layout: &Layout, _actions: [Action; 2], _poses: &[Pose; 2]) {}
+    /// Called after every step with the poses after contact resolution.
+    fn step(&mut self, _step: u32, _poses: &[Pose; 2]) {}
+}
+
+impl StepObserver for () {}
+
+/// Play one round to its end: the resolution and the number of steps taken.
+pub fn play_round<O: StepObserver>(
+    world: &World,
+    agents: &[Agent; 2],
+    layout: &Layout,
+    actions: [Action; 2],
+    game_rng: &mut SimRng,
+    noise_rng: &mut SimRng,
+    obs: &mut O,
+) -> (Resolution, u32) {
+    let mut poses = world.starts;
+    for i in 0..2 {
+        if agents[i].launch == Launch::AimAtChoice {
+            let target = match actions[i] {
+                Action::GoHigh => layout.high,
+                Action::GoLow => layout.low,
+                Action::None => {
+                    if game_rng.random::<bool>() {
+                        world.arena.top
+                    } else {
+                        world.arena.bottom
+                    }
+                }
+            };
+            poses[i] = Pose::facing(poses[i].position, target, poses[i].heading);
+        }
+    }
+    let inhibition = [
+        agents[0].inhibitor.inhibition(actions[0]),
+        agents[1].inhibitor.inhibition(actions[1]),
+    ];
+    let sensing = [
+        agents[0].controller.uses_sensors(),
+        agents[1].controller.uses_sensors(),
+    ];
+    obs.round_start(layout, actions, &poses);
+    for step in 1..=world.max_steps {
+        let mut cmds = [Default::default(); 2];
+        for i in 0..2 {
+            let percept = if sensing[i] {
+                sense(
+                    &poses[i],
+                    layout.high,
+                    layout.low,
+                    poses[1 - i].position,
+                    &world.sensors,
+                    noise_rng,
+                )
+            } else {
+                Default::default()
+            };
+            cmds[i] = agents[i].controller.wheels(&percept, inhibition[i]);
+        }
+        for i in 0..2 {
+            step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
+        }
+        let [a, b] = &mut poses;
+        resolve_contact(&mut a.position, &mut b.position, world.contact_distance);
+        obs.step(step, &poses);
+        if let Some(r) = judge(
+            [poses[0].position, poses[1].position],
+            layout,
+            &world.arena,
+            &world.payoffs,
+        ) {
+            return (r, step);
+        }
+    }
+    (Resolution::tie(true), world.max_steps)
+}
+
+/// One counted round of a dyad.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoundRecord {
+    /// 1-based round number.
+    pub round: u32,
+    /// Where the high spot was.
+    pub high_at: Location,
+    /// Each player's action.
+    pub actions: [Action; 2],
+    /// Each player's state when it chose (`s_{t-1}`).
+    pub states: [State; 2],
+    /// Each player's payoff.
+    pub payoffs: [f64; 2],
+    /// Who got the high payoff (`None`: tie).
+    pub high_winner: Option<usize>,
+    /// Who took the top spot (`None`: tie).
+    pub top_taker: Option<usize>,
+    /// Steps of the counted play.
+    pub steps: u32,
+    /// Replays before it (timeout policy `replay`).
+    pub replays: u32,
+    /// Whether it ended by timeout.
+    pub timeout: bool,
+}
+
+/// A learner's snapshot at the end of a dyad: `P(a|s)` per state and `V(s)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicySnapshot {
+    /// `P(a|s)` indexed `[s][a]` in `State::ALL` x `Action::ALL` order.
+    pub policy: [[f64; 3]; 3],
+    /// `V(s)` in `State::ALL` order.
+    pub values: [f64; 3],
+}
+
+impl PolicySnapshot {
+    fn of(l: &dyn Learner) -> Self {
+        Self {
+            policy: State::ALL.map(|s| l.policy(s)),
+            values: l.values(),
+        }
+    }
+}
+
+/// A whole dyad.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DyadRecord {
+    /// Index within the condition.
+    pub dyad: u32,
+    /// The dyad's seed.
+    pub seed: u64,
+    /// Counted rounds, in order.
+    pub rounds: Vec<RoundRecord>,
+    /// Each player's learner name.
+    pub learners: [String; 2],
+    /// Each player's final policy and values.
+    pub snapshots: [PolicySnapshot; 2],
+    /// Largest absolute change of any `P(a|s)` of either player over the last `k` rounds.
+    pub convergence: f64,
+}
+
+/// Rounds over which [`DyadRecord::convergence`] looks back.
+pub const CONVERGENCE_WINDOW: usize = 10;
+
+fn own_state(r: &Resolution, player: usize) -> State {
+    match r.high_winner {
+        None => State::Tie,
+        Some(w) if w == player => State::High,
+        Some(_) => State::Low,
+    }
+}
+
+/// Play a dyad's rounds with fresh agents.
+pub fn simulate_dyad<O: StepObserver>(
+    world: &World,
+    mut agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    dyad_seed: u64,
+    obs: &mut O,
+) -> DyadRecord {
+    let mut game = seed::rng(dyad_seed, Stream::Game);
+    let mut noise = seed::rng(dyad_seed, Stream::Noise);
+    let mut lrng = [
+        seed::rng(dyad_seed, Stream::Learner1),
+        seed::rng(dyad_seed, Stream::Learner2),
+    ];
+    let mut state = [State::Tie; 2];
+    let mut records = Vec::with_capacity(rounds as usize);
+    let mut history: Vec<[[[f64; 3]; 3]; 2]> = Vec::with_capacity(CONVERGENCE_WINDOW + 1);
+    for round in 1..=rounds {
+        let mut replays = 0;
+        let (layout, actions, res, steps) = loop {
+            let layout = Layout::draw(&world.arena, &mut game);
+            let actions = [
+                agents[0].learner.choose(state[0], &mut lrng[0]),
+                agents[1].learner.choose(state[1], &mut lrng[1]),
+            ];
+            let (res, steps) =
+                play_round(world, &agents, &layout, actions, &mut game, &mut noise, obs);
+            if res.timeout
+                && world.timeout_policy == TimeoutPolicy::Replay
+                && replays < world.max_replays
+            {
+                replays += 1;
+                continue;
+            }
+            break (layout, actions, res, steps);
+        };
+        let next = [own_state(&res, 0), own_state(&res, 1)];
+        for i in 0..2 {
+            agents[i].learner.learn(&Transition {
+                prev: state[i],
+                action: actions[i],
+                payoff: res.payoffs[i],
+                next: next[i],
+            });
+        }
+        records.push(RoundRecord {
+            round,
+            high_at: layout.high_at,
+            actions,
+            states: state,
+            payoffs: res.payoffs,
+            high_winner: res.high_winner,
+            top_taker: res.top_taker(),
+            steps,
+            replays,
+            timeout: res.timeout,
+        });
+        state = next;
+        if rounds as usize - (round as usize) <= CONVERGENCE_WINDOW {
+            history.push([0, 1].map(|i| State::ALL.map(|s| agents[i].learner.policy(s))));
+        }
+    }
+    let convergence = convergence(&history);
+    DyadRecord {
+        dyad,
+        seed: dyad_seed,
+        rounds: records,
+        learners: [
+            agents[0].learner.name().to_owned(),
+            agents[1].learner.name().to_owned(),
+        ],
+        snapshots: [
+            PolicySnapshot::of(&*agents[0].learner),
+            PolicySnapshot::of(&*agents[1].learner),
+        ],
+        convergence,
+    }
+}
+
+/// Largest range (max - min) of any single probability `P(a|s)` of either player over the
+/// recorded policies: 0 when both policies stood still over the window.
+fn convergence(history: &[[[[f64; 3]; 3]; 2]]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for p in 0..2 {
+        for s in 0..3 {
+            for a in 0..3 {
+                let (lo, hi) = history
+                    .iter()
+                    .map(|h| h[p][s][a])
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                        (lo.min(x), hi.max(x))
+                    });
+                if lo.is_finite() {
+                    worst = worst.max(hi - lo);
+                }
+            }
+        }
+    }
+    worst
+}

@@ -1,0 +1,350 @@
+//! The rules of the embodied Battle of the Exes (SPEC section 1): two reward spots at fixed
+//! locations, the random draw of which one is high each round, when a round ends (a reach), who
+//! gets what (payoffs, ties within the tie radius), and what a timeout means.
+//!
+//! Key types: [`Location`], [`Payoffs`], [`Arena`], [`Layout`] (this round's high/low
+//! assignment), [`Resolution`] (the end of a round) with [`judge`], [`TimeoutPolicy`] and
+//! [`Mode`].
+//!
+//! This crate knows nothing of layers, learning or bodies beyond their centre positions: the
+//! rules judge points in the plane.
+
+use glam::DVec2;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// The random number generator every stochastic part of the toolkit takes by injection.
+pub type SimRng = rand_pcg::Pcg64Mcg;
+
+/// One of the two fixed spot locations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Location {
+    /// The top spot, (0, 5.2) by default.
+    Top,
+    /// The bottom spot, (0, 0.2) by default.
+    Bottom,
+}
+
+impl Location {
+    /// The other location.
+    pub fn other(self) -> Location {
+        match self {
+            Location::Top => Location::Bottom,
+            Location::Bottom => Location::Top,
+        }
+    }
+    /// Name as written in outputs (`top` / `bottom`, as in the human data).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Location::Top => "top",
+            Location::Bottom => "bottom",
+        }
+    }
+}
+
+/// Ballistic (choose once, go straight) or dynamic (steer in real time) condition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Ballistic.
+    Ballistic,
+    /// Dynamic.
+    Dynamic,
+}
+
+impl Mode {
+    /// Name as written in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Ballistic => "ballistic",
+            Mode::Dynamic => "dynamic",
+        }
+    }
+}
+
+/// Payoffs of the two spots; a tie pays 0 to both.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Payoffs {
+    /// Payoff of the high spot: 4 (high stakes) or 2 (low stakes).
+    pub high: f64,
+    /// Payoff of the low spot: 1.
+    pub low: f64,
+}
+
+/// Arena geometry (SPEC section 1, all [ref-2017]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arena {
+    /// Centre of the top spot. Default (0, 5.2).
+    pub top: DVec2,
+    /// Centre of the bottom spot. Default (0, 0.2).
+    pub bottom: DVec2,
+    /// A body reaches a spot when its centre is within this distance of the spot centre. 0.675.
+    pub reach_radius: f64,
+    /// The other body within this distance of the reached spot makes the round a tie. 1.5.
+    pub tie_radius: f64,
+}
+
+impl Default for Arena {
+    fn default() -> Self {
+        Self {
+            top: DVec2::new(0.0, 5.2),
+            bottom: DVec2::new(0.0, 0.2),
+            reach_radius: 0.675,
+            tie_radius: 1.5,
+        }
+    }
+}
+
+impl Arena {
+    /// Centre of a location.
+    pub fn position(&self, at: Location) -> DVec2 {
+        match at {
+            Location::Top => self.top,
+            Location::Bottom => self.bottom,
+        }
+    }
+
+    /// The location whose spot `p` has reached, if any (the nearer one if, in a degenerate
+    /// arena, both are within reach).
+    pub fn reached(&self, p: DVec2) -> Option<Location> {
+        let r2 = self.reach_radius * self.reach_radius;
+        let dt = p.distance_squared(self.top);
+        let db = p.distance_squared(self.bottom);
+        match (dt <= r2, db <= r2) {
+            (false, false) => None,
+            (true, false) => Some(Location::Top),
+            (false, true) => Some(Location::Bottom),
+            (true, true) => Some(if dt <= db {
+                Location::Top
+            } else {
+                Location::Bottom
+            }),
+        }
+    }
+}
+
+/// This round's assignment of the high payoff to a location, and where each spot is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    /// Where the high spot is this round.
+    pub high_at: Location,
+    /// Centre of the high spot.
+    pub high: DVec2,
+    /// Centre of the low spot.
+    pub low: DVec2,
+}
+
+impl Layout {
+    /// The layout with the high spot at `high_at`.
+    pub fn new(arena: &Arena, high_at: Location) -> Self {
+        Self {
+            high_at,
+            high: arena.position(high_at),
+            low: arena.position(high_at.other()),
+        }
+    }
+
+    /// Draw the high spot's location, top or bottom with probability 1/2 (one uniform draw).
+    pub fn draw(arena: &Arena, rng: &mut SimRng) -> Self {
+        let at = if rng.random::<bool>() {
+            Location::Top
+        } else {
+            Location::Bottom
+        };
+        Self::new(arena, at)
+    }
+
+    /// Payoff of the spot at `at` this round.
+    pub fn payoff_at(&self, at: Location, payoffs: &Payoffs) -> f64 {
+        if at == self.high_at {
+            payoffs.high
+        } else {
+            payoffs.low
+        }
+    }
+}
+
+/// How a round ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resolution {
+    /// Each player's payoff.
+    pub payoffs: [f64; 2],
+    /// The player (0 or 1) who got the high payoff; `None` for a tie.
+    pub high_winner: Option<usize>,
+    /// The location each player is credited with (its own spot, or the other spot for the one
+    /// that did not reach); `None` for both in a tie.
+    pub spots: [Option<Location>; 2],
+    /// Whether the round ended by timeout rather than a reach.
+    pub timeout: bool,
+}
+
+impl Resolution {
+    /// A tie: both get 0.
+    pub fn tie(timeout: bool) -> Self {
+        Self {
+            payoffs: [0.0; 2],
+            high_winner: None,
+            spots: [None; 2],
+            timeout,
+        }
+    }
+
+    /// Whether the round is a tie (no one got the high payoff). Note that with equal payoffs
+    /// (the 1-1 sweep point) a non-tie still has one player on the designated high spot.
+    pub fn is_tie(&self) -> bool {
+        self.high_winner.is_none()
+    }
+
+    /// The player who took the top spot, `None` in a tie (the direction encoding, SPEC 7).
+    pub fn top_taker(&self) -> Option<usize> {
+        self.spots.iter().position(|s| *s == Some(Location::Top))
+    }
+
+    fn split(first: usize, first_at: Location, layout: &Layout, payoffs: &Payoffs) -> Self {
+        let mut spots = [None; 2];
+        let mut pay = [0.0; 2];
+        spots[first] = Some(first_at);
+        spots[1 - first] = Some(first_at.other());
+        pay[first] = layout.payoff_at(first_at, payoffs);
+        pay[1 - first] = layout.payoff_at(first_at.other(), payoffs);
+        let high_winner = if first_at == layout.high_at {
+            first
+        } else {
+            1 - first
+        };
+        Self {
+            payoffs: pay,
+            high_winner: Some(high_winner),
+            spots,
+            timeout: false,
+        }
+    }
+}
+
+/// Judge the positions after a step: `None` while no one has reached a spot.
+///
+/// - One reacher: a tie if the other is within the tie radius of the same spot; otherwise the
+///   reacher gets its spot's payoff and the other the other spot's.
+/// - Both reach different spots in the same step: each gets its own. The same spot: a tie.
+pub fn judge(
+    pos: [DVec2; 2],
+    layout: &Layout,
+    arena: &Arena,
+    payoffs: &Payoffs,
+) -> Option<Resolution> {
+    let r = [arena.reached(pos[0]), arena.reached(pos[1])];
+    match r {
+        [None, None] => None,
+        [Some(a), Some(b)] => {
+            if a == b {
+                Some(Resolution::tie(false))
+            } else {
+                Some(Resolution::split(0, a, layout, payoffs))
+            }
+        }
+        [Some(a), None] | [None, Some(a)] => {
+            let reacher = if r[0].is_some() { 0 } else { 1 };
+            let other = pos[1 - reacher];
+            if other.distance_squared(arena.position(a)) <= arena.tie_radius * arena.tie_radius {
+                Some(Resolution::tie(false))
+            } else {
+                Some(Resolution::split(reacher, a, layout, payoffs))
+            }
+        }
+    }
+}
+
+/// The matrix form of the game: both choose a location; the same is a tie, different ones pay
+/// each its own spot. The ballistic condition must equal this.
+pub fn matrix_game(choice: [Location; 2], layout: &Layout, payoffs: &Payoffs) -> Resolution {
+    if choice[0] == choice[1] {
+        Resolution::tie(false)
+    } else {
+        Resolution::split(0, choice[0], layout, payoffs)
+    }
+}
+
+/// What a round with no reach within the time limit means.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeoutPolicy {
+    /// It counts as a tie: both get 0 and learners update as after any tie (default).
+    #[default]
+    Tie,
+    /// It does not count and is replayed (fresh spot draw, no learning); after `max_replays`
+    /// consecutive replays the round counts as a tie [ref-2017].
+    Replay,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (Arena, Layout, Payoffs) {
+        let a = Arena::default();
+        (
+            a,
+            Layout::new(&a, Location::Top),
+            Payoffs {
+                high: 4.0,
+                low: 1.0,
+            },
+        )
+    }
+
+    #[test]
+    fn no_reach_no_end() {
+        let (a, l, p) = setup();
+        assert!(judge([DVec2::new(-4.0, 2.7), DVec2::new(4.0, 2.7)], &l, &a, &p).is_none());
+    }
+
+    #[test]
+    fn lone_reach_pays_both_spots() {
+        let (a, l, p) = setup();
+        let r = judge([DVec2::new(0.0, 4.6), DVec2::new(4.0, 2.7)], &l, &a, &p).unwrap();
+        assert_eq!(r.payoffs, [4.0, 1.0]);
+        assert_eq!(r.high_winner, Some(0));
+        assert_eq!(r.top_taker(), Some(0));
+        // Reaching the low (bottom) spot: the other gets the high.
+        let r = judge([DVec2::new(4.0, 2.7), DVec2::new(0.5, 0.2)], &l, &a, &p).unwrap();
+        assert_eq!(r.payoffs, [4.0, 1.0]);
+        assert_eq!(r.high_winner, Some(0));
+        assert_eq!(r.top_taker(), Some(0));
+    }
+
+    #[test]
+    fn other_within_tie_radius_is_a_tie() {
+        let (a, l, p) = setup();
+        // Reacher at distance 0.6, the other at 1.4 < 1.5 from the same spot.
+        let r = judge([DVec2::new(0.0, 4.6), DVec2::new(1.4, 5.2)], &l, &a, &p).unwrap();
+        assert!(r.is_tie());
+        assert_eq!(r.payoffs, [0.0, 0.0]);
+        let r = judge([DVec2::new(0.0, 4.6), DVec2::new(1.6, 5.2)], &l, &a, &p).unwrap();
+        assert!(!r.is_tie());
+    }
+
+    #[test]
+    fn simultaneous_reaches() {
+        let (a, l, p) = setup();
+        let r = judge([DVec2::new(0.0, 4.6), DVec2::new(0.0, 0.3)], &l, &a, &p).unwrap();
+        assert_eq!(r.payoffs, [4.0, 1.0]);
+        let r = judge([DVec2::new(0.0, 0.3), DVec2::new(0.0, 4.6)], &l, &a, &p).unwrap();
+        assert_eq!(r.payoffs, [1.0, 4.0]);
+        assert_eq!(r.top_taker(), Some(1));
+        let r = judge([DVec2::new(-0.3, 5.2), DVec2::new(0.3, 5.2)], &l, &a, &p).unwrap();
+        assert!(r.is_tie());
+    }
+
+    #[test]
+    fn draw_is_fair() {
+        use rand::SeedableRng;
+        let a = Arena::default();
+        let mut rng = SimRng::seed_from_u64(5);
+        let tops = (0..10_000)
+            .filter(|_| Layout::draw(&a, &mut rng).high_at == Location::Top)
+            .count();
+        assert!((4800..5200).contains(&tops), "{tops}");
+    }
+}

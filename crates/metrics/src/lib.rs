@@ -1,0 +1,309 @@
+//! Metrics and statistics for the Battle of the Exes, computed exactly as Hawkins & Goldstone
+//! (2016) computed them (SPEC sections 7 and 8): efficiency, fairness, stability (order-2 Markov
+//! surprisal, outcome vs direction encoding chosen by median), adaptive reliance, mean and
+//! standard error, and the Kruskal-Wallis and Mann-Whitney tests.
+//!
+//! Key types: [`Code`] (the per-round letter), [`DyadStability`], [`MeanSe`], and in [`stats`]
+//! [`stats::kruskal_wallis`] and [`stats::mann_whitney`].
+//!
+//! This crate knows nothing of the simulator: it takes recorded sequences and numbers, so the
+//! same code scores the model and the human data.
+
+use serde::{Deserialize, Serialize};
+
+pub mod stats;
+
+/// One round coded as a letter: `A` (player 1), `B` (player 2), `T` (tie).
+///
+/// In the outcome encoding the letter names who got the high payoff; in the direction encoding
+/// who took the top spot. A tie is `T` in both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Code {
+    /// Player 1.
+    A,
+    /// Player 2.
+    B,
+    /// Tie.
+    T,
+}
+
+impl Code {
+    /// The code of a player index (0 or 1), or `T` for `None`.
+    pub fn of_player(p: Option<usize>) -> Code {
+        match p {
+            Some(0) => Code::A,
+            Some(_) => Code::B,
+            None => Code::T,
+        }
+    }
+    /// Dense index 0..3.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+    /// The letter.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Code::A => "A",
+            Code::B => "B",
+            Code::T => "T",
+        }
+    }
+    /// Parse a letter.
+    pub fn parse(s: &str) -> Option<Code> {
+        match s {
+            "A" => Some(Code::A),
+            "B" => Some(Code::B),
+            "T" => Some(Code::T),
+            _ => None,
+        }
+    }
+}
+
+/// Efficiency of a dyad: total points of both players / ((high + low) x rounds).
+pub fn efficiency(total_points: f64, high: f64, low: f64, rounds: usize) -> f64 {
+    total_points / ((high + low) * rounds as f64)
+}
+
+/// Fairness of a dyad: `min(n1, n2) / max(n1, n2)` with `n_i` the rounds player i got the high
+/// payoff; 1 when both are 0.
+pub fn fairness(n1: usize, n2: usize) -> f64 {
+    let (lo, hi) = (n1.min(n2), n1.max(n2));
+    if hi == 0 { 1.0 } else { lo as f64 / hi as f64 }
+}
+
+/// Markov order of the stability measure.
+pub const MARKOV_ORDER: usize = 2;
+
+/// Per-window surprisal, in bits, of an order-2 Markov model fitted to the sequence itself.
+///
+/// Windows are `i in 0..len - m - 1` (Python's `range(len - m - 1)`): the last window is dropped,
+/// as in the original analysis, so 50 rounds give 47 values. Over those windows count
+/// `c(ctx -> x)` with `ctx = seq[i..i+2]`, `x = seq[i+2]`; each window's surprisal is
+/// `-log2((c(ctx -> x) + 1/3) / (c(ctx) + 1))`.
+pub fn surprisals(seq: &[Code]) -> Vec<f64> {
+    let m = MARKOV_ORDER;
+    if seq.len() < m + 2 {
+        return Vec::new();
+    }
+    let windows = seq.len() - m - 1;
+    let mut c = [[0u32; 3]; 9];
+    let ctx = |i: usize| seq[i].index() * 3 + seq[i + 1].index();
+    for i in 0..windows {
+        c[ctx(i)][seq[i + m].index()] += 1;
+    }
+    (0..windows)
+        .map(|i| {
+            let row = c[ctx(i)];
+            let n_ctx: u32 = row.iter().sum();
+            let n_x = row[seq[i + m].index()];
+            -((n_x as f64 + 1.0 / 3.0) / (n_ctx as f64 + 1.0)).log2()
+        })
+        .collect()
+}
+
+/// Median as numpy computes it (mean of the two middle values for an even count); NaN if empty.
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Which encoding a dyad's stability was kept in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Encoding {
+    /// Who got the high payoff.
+    Outcome,
+    /// Who took the top spot.
+    Direction,
+}
+
+impl Encoding {
+    /// Name as written in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Encoding::Outcome => "outcome",
+            Encoding::Direction => "direction",
+        }
+    }
+}
+
+/// A dyad's stability: the surprisal values of the encoding with the lower median.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DyadStability {
+    /// The kept encoding. When both medians are equal the outcome encoding is kept (our choice;
+    /// the values then usually coincide).
+    pub encoding: Encoding,
+    /// The kept per-window surprisals, bits.
+    pub values: Vec<f64>,
+}
+
+impl DyadStability {
+    /// Score both encodings and keep the one whose median surprisal is lower.
+    pub fn new(outcome: &[Code], direction: &[Code]) -> Self {
+        let so = surprisals(outcome);
+        let sd = surprisals(direction);
+        if median(&sd) < median(&so) {
+            Self {
+                encoding: Encoding::Direction,
+                values: sd,
+            }
+        } else {
+            Self {
+                encoding: Encoding::Outcome,
+                values: so,
+            }
+        }
+    }
+    /// Mean of the kept values (NaN if none).
+    pub fn mean(&self) -> f64 {
+        MeanSe::of(&self.values).mean
+    }
+}
+
+/// Adaptive reliance of an agent: the fraction of its counted rounds whose action was go-high or
+/// go-low. `adaptive` counts those rounds.
+pub fn adaptive_reliance(adaptive: usize, rounds: usize) -> f64 {
+    if rounds == 0 {
+        f64::NAN
+    } else {
+        adaptive as f64 / rounds as f64
+    }
+}
+
+/// Mean, standard error and count. The standard error is `std / sqrt(n)` with the population
+/// standard deviation (ddof 0), as in the original analysis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeanSe {
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Population std / sqrt(n).
+    pub se: f64,
+    /// Number of values.
+    pub n: usize,
+}
+
+impl MeanSe {
+    /// Summarise `values`. Empty input gives NaN mean and se with `n = 0`.
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len();
+        if n == 0 {
+            return Self {
+                mean: f64::NAN,
+                se: f64::NAN,
+                n,
+            };
+        }
+        let nf = n as f64;
+        let mean = values.iter().sum::<f64>() / nf;
+        let var = values.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / nf;
+        Self {
+            mean,
+            se: var.sqrt() / nf.sqrt(),
+            n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Code::{A, B, T};
+
+    fn close(a: f64, b: f64) {
+        assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn efficiency_and_fairness_by_hand() {
+        // 10 rounds at 4-1: 6 non-ties (5 points each) and 4 ties.
+        close(efficiency(30.0, 4.0, 1.0, 10), 0.6);
+        close(fairness(3, 6), 0.5);
+        close(fairness(6, 3), 0.5);
+        close(fairness(0, 0), 1.0);
+        close(fairness(0, 5), 0.0);
+    }
+
+    #[test]
+    fn surprisal_drops_the_last_window() {
+        let seq = vec![A; 50];
+        let s = surprisals(&seq);
+        assert_eq!(s.len(), 47);
+        // Every window: c(AA -> A) = 47, c(AA) = 47.
+        let expect = -((47.0 + 1.0 / 3.0) / 48.0f64).log2();
+        for v in s {
+            close(v, expect);
+        }
+        assert!(surprisals(&[A, B, T]).is_empty());
+        assert_eq!(surprisals(&[A, B, T, A]).len(), 1);
+    }
+
+    #[test]
+    fn surprisal_of_a_hand_made_sequence() {
+        // A B A B A: windows i = 0, 1 (len 5 - 2 - 1 = 2): AB->A, BA->B.
+        let s = surprisals(&[A, B, A, B, A]);
+        let one = -((1.0 + 1.0 / 3.0) / 2.0f64).log2();
+        assert_eq!(s.len(), 2);
+        close(s[0], one);
+        close(s[1], one);
+        // A A B A A T: windows 0..3: AA->B, AB->A, BA->A. The dropped window AA->T is not counted.
+        let s = surprisals(&[A, A, B, A, A, T]);
+        assert_eq!(s.len(), 3);
+        for v in s {
+            close(v, one);
+        }
+        // A A A B A A A: windows 0..4: AA->A, AA->B, AB->A, BA->A; c(AA) = 2.
+        let s = surprisals(&[A, A, A, B, A, A, A]);
+        let half = -((1.0 + 1.0 / 3.0) / 3.0f64).log2();
+        close(s[0], half);
+        close(s[1], half);
+        close(s[2], one);
+    }
+
+    #[test]
+    fn encoding_chosen_by_median() {
+        // Outcome alternates A/B (turn taking), direction constant: direction is more predictable
+        // here only if its median is lower; make the outcome irregular instead.
+        let outcome = [A, B, B, A, T, A, B, A, A, B, T, B, A, B];
+        let direction = [A; 14];
+        let s = DyadStability::new(&outcome, &direction);
+        assert_eq!(s.encoding, Encoding::Direction);
+        assert!(median(&surprisals(&direction)) < median(&surprisals(&outcome)));
+        let s = DyadStability::new(&direction, &outcome);
+        assert_eq!(s.encoding, Encoding::Outcome);
+        // Equal medians keep the outcome encoding.
+        assert_eq!(
+            DyadStability::new(&direction, &direction).encoding,
+            Encoding::Outcome
+        );
+    }
+
+    #[test]
+    fn median_like_numpy() {
+        close(median(&[3.0, 1.0, 2.0]), 2.0);
+        close(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn mean_se_uses_population_std() {
+        let m = MeanSe::of(&[1.0, 2.0, 3.0, 4.0]);
+        close(m.mean, 2.5);
+        // population var = 1.25
+        close(m.se, 1.25f64.sqrt() / 2.0);
+        assert_eq!(m.n, 4);
+    }
+
+    #[test]
+    fn reliance_is_a_fraction() {
+        close(adaptive_reliance(2, 3), 2.0 / 3.0);
+    }
+}

@@ -1,0 +1,352 @@
+//! The reactive layer of CRL (SPEC section 3): pre-wired Braitenberg behaviours that map the six
+//! proximity sensors to the two wheels within a round. Three behaviours: seeking the high spot,
+//! seeking the low spot (crossed excitatory, direct inhibitory wiring), and avoiding the other
+//! agent (direct excitatory, crossed inhibitory).
+//!
+//! Key types: the [`ReactiveController`] trait, its implementation [`Braitenberg`] built from
+//! [`BraitenbergParams`] (with the two named [`Preset`]s), the no-op [`ForwardOnly`] controller
+//! used when the reactive layer is switched off, and [`Inhibition`], the only input the layers
+//! above may give.
+//!
+//! This crate knows nothing of learning, actions, payoffs or rounds: it never depends on the
+//! adaptive layer. What to inhibit is decided elsewhere (the inhibitor bridge).
+
+use crl_body::{Percept, SensorPair, WheelCommand};
+use serde::{Deserialize, Serialize};
+
+/// Which reactive behaviours are switched off for the current round. `true` means inhibited.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Inhibition {
+    /// High-spot seeking is off.
+    pub seek_high: bool,
+    /// Low-spot seeking is off.
+    pub seek_low: bool,
+    /// Collision avoidance is off (the paper's bridge never sets this).
+    pub avoid: bool,
+}
+
+/// A within-round sensorimotor controller.
+///
+/// Implementations must be pure functions of their inputs (no hidden state, no randomness), so the
+/// trajectory depends only on the percept stream, which carries the seeded noise.
+pub trait ReactiveController: Send + Sync {
+    /// Wheel commands for this step's percept under the round's inhibition.
+    fn wheels(&self, percept: &Percept, inhibition: Inhibition) -> WheelCommand;
+
+    /// Whether this controller reads the sensors at all. A controller that does not lets the
+    /// simulator skip sensing (and its noise draws) entirely.
+    fn uses_sensors(&self) -> bool {
+        true
+    }
+}
+
+/// The reactive layer switched off: both wheels at the forward constant, whatever is sensed.
+/// The body goes straight along its heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForwardOnly {
+    /// Forward constant `f`. Default 0.3 (paper).
+    pub forward: f64,
+}
+
+impl ReactiveController for ForwardOnly {
+    fn wheels(&self, _: &Percept, _: Inhibition) -> WheelCommand {
+        WheelCommand {
+            left: self.forward,
+            right: self.forward,
+        }
+    }
+    fn uses_sensors(&self) -> bool {
+        false
+    }
+}
+
+/// How a sensor value becomes a behaviour's drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Transfer {
+    /// `g(s) = c * s` (the paper's equations have `c = 1`).
+    Linear,
+    /// `g(s) = c * exp(k * s)` [ref-2017].
+    Exp,
+}
+
+/// How the active behaviours' commands combine into one wheel command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Combine {
+    /// Mean of the three behaviours' commands, each `f + differential`; an inhibited behaviour
+    /// still contributes its `f` [ref-2017].
+    Mean,
+    /// `f` plus the sum of the active behaviours' differential terms (the paper as printed).
+    Sum,
+}
+
+/// Parameters of one behaviour's transfer `g`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BehaviourParams {
+    /// Transfer shape.
+    pub transfer: Transfer,
+    /// Gain `c` (multiplied by the payoff scale when `scales_with_payoff`).
+    pub c: f64,
+    /// Exponent `k` of the `exp` transfer (unused by `linear`).
+    pub k: f64,
+    /// Whether `c` is multiplied by the condition's high payoff (ref-2017 does this for high-spot
+    /// seeking and for avoidance), or by the fixed reference payoff when stakes scaling is off.
+    pub scales_with_payoff: bool,
+}
+
+impl BehaviourParams {
+    #[inline]
+    fn g(&self, c: f64, s: f64) -> f64 {
+        match self.transfer {
+            Transfer::Linear => c * s,
+            Transfer::Exp => c * (self.k * s).exp(),
+        }
+    }
+}
+
+/// All parameters of the Braitenberg reactive layer.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BraitenbergParams {
+    /// Forward constant `f`, motor units. Default 0.3 (paper).
+    pub forward: f64,
+    /// High-spot seeking.
+    pub seek_high: BehaviourParams,
+    /// Low-spot seeking.
+    pub seek_low: BehaviourParams,
+    /// Collision avoidance.
+    pub avoid: BehaviourParams,
+    /// Combination rule.
+    pub combine: Combine,
+}
+
+/// The two named reactive presets of SPEC section 3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Preset {
+    /// The authors' 2017 code: exponential transfers, mean combination, gains scaled by stakes.
+    #[default]
+    #[serde(rename = "ref-2017")]
+    Ref2017,
+    /// The paper's printed equations: linear, gain 1, summed.
+    #[serde(rename = "paper-linear")]
+    PaperLinear,
+}
+
+impl Preset {
+    /// The full parameter set of this preset with forward constant `f = 0.3`.
+    pub fn params(self) -> BraitenbergParams {
+        match self {
+            Preset::Ref2017 => BraitenbergParams {
+                forward: 0.3,
+                seek_high: BehaviourParams {
+                    transfer: Transfer::Exp,
+                    c: 0.8,
+                    k: 2.2,
+                    scales_with_payoff: true,
+                },
+                seek_low: BehaviourParams {
+                    transfer: Transfer::Exp,
+                    c: 0.8,
+                    k: 2.2,
+                    scales_with_payoff: false,
+                },
+                avoid: BehaviourParams {
+                    transfer: Transfer::Exp,
+                    c: 0.6,
+                    k: 4.0,
+                    scales_with_payoff: true,
+                },
+                combine: Combine::Mean,
+            },
+            Preset::PaperLinear => {
+                let lin = BehaviourParams {
+                    transfer: Transfer::Linear,
+                    c: 1.0,
+                    k: 0.0,
+                    scales_with_payoff: false,
+                };
+                BraitenbergParams {
+                    forward: 0.3,
+                    seek_high: lin,
+                    seek_low: lin,
+                    avoid: lin,
+                    combine: Combine::Sum,
+                }
+            }
+        }
+    }
+}
+
+/// The Braitenberg reactive layer with its gains resolved for one condition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Braitenberg {
+    params: BraitenbergParams,
+    c_high: f64,
+    c_low: f64,
+    c_avoid: f64,
+}
+
+impl Braitenberg {
+    /// Resolve the gains for a condition. `payoff_scale` is the condition's high payoff (ref-2017)
+    /// or the fixed reference payoff when stakes scaling is off.
+    pub fn new(params: BraitenbergParams, payoff_scale: f64) -> Self {
+        let eff = |b: &BehaviourParams| {
+            if b.scales_with_payoff {
+                b.c * payoff_scale
+            } else {
+                b.c
+            }
+        };
+        Self {
+            c_high: eff(&params.seek_high),
+            c_low: eff(&params.seek_low),
+            c_avoid: eff(&params.avoid),
+            params,
+        }
+    }
+
+    /// The parameters this controller was built from.
+    pub fn params(&self) -> &BraitenbergParams {
+        &self.params
+    }
+
+    /// Seeking: crossed excitatory, direct inhibitory. Returns `(dl, dr)` differential terms.
+    #[inline]
+    fn seek(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
+        let gl = b.g(c, s.left);
+        let gr = b.g(c, s.right);
+        (gr - gl, gl - gr)
+    }
+
+    /// Avoidance: direct excitatory, crossed inhibitory.
+    #[inline]
+    fn avoid(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
+        let gl = b.g(c, s.left);
+        let gr = b.g(c, s.right);
+        (gl - gr, gr - gl)
+    }
+}
+
+impl ReactiveController for Braitenberg {
+    #[inline]
+    fn wheels(&self, p: &Percept, inh: Inhibition) -> WheelCommand {
+        let (mut dl, mut dr) = (0.0, 0.0);
+        if !inh.seek_high {
+            let (l, r) = Self::seek(&self.params.seek_high, self.c_high, p.high);
+            dl += l;
+            dr += r;
+        }
+        if !inh.seek_low {
+            let (l, r) = Self::seek(&self.params.seek_low, self.c_low, p.low);
+            dl += l;
+            dr += r;
+        }
+        if !inh.avoid {
+            let (l, r) = Self::avoid(&self.params.avoid, self.c_avoid, p.agent);
+            dl += l;
+            dr += r;
+        }
+        let f = self.params.forward;
+        match self.params.combine {
+            // mean over the three behaviours of (f + d_i) = f + sum(d_i) / 3
+            Combine::Mean => WheelCommand {
+                left: f + dl / 3.0,
+                right: f + dr / 3.0,
+            },
+            Combine::Sum => WheelCommand {
+                left: f + dl,
+                right: f + dr,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(left: f64, right: f64) -> SensorPair {
+        SensorPair { left, right }
+    }
+
+    fn close(a: f64, b: f64) {
+        assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn paper_linear_is_the_printed_equations() {
+        let b = Braitenberg::new(Preset::PaperLinear.params(), 4.0);
+        let p = Percept {
+            high: pair(0.5, 0.2),
+            low: pair(0.1, 0.3),
+            agent: pair(0.4, 0.0),
+        };
+        let w = b.wheels(&p, Inhibition::default());
+        // m_l = f + (sH_r - sH_l) + (sL_r - sL_l) + (sA_l - sA_r)
+        close(w.left, 0.3 + (0.2 - 0.5) + (0.3 - 0.1) + (0.4 - 0.0));
+        close(w.right, 0.3 + (0.5 - 0.2) + (0.1 - 0.3) + (0.0 - 0.4));
+    }
+
+    #[test]
+    fn ref_2017_is_mean_of_exp_transfers_scaled_by_stakes() {
+        let b = Braitenberg::new(Preset::Ref2017.params(), 4.0);
+        let p = Percept {
+            high: pair(0.5, 0.2),
+            low: pair(0.1, 0.3),
+            agent: pair(0.4, 0.0),
+        };
+        let w = b.wheels(&p, Inhibition::default());
+        let g = |c: f64, k: f64, s: f64| c * (k * s).exp();
+        let (ch, cl, ca) = (0.8 * 4.0, 0.8, 0.6 * 4.0);
+        let left = [
+            0.3 + g(ch, 2.2, 0.2) - g(ch, 2.2, 0.5),
+            0.3 + g(cl, 2.2, 0.3) - g(cl, 2.2, 0.1),
+            0.3 + g(ca, 4.0, 0.4) - g(ca, 4.0, 0.0),
+        ];
+        close(w.left, left.iter().sum::<f64>() / 3.0);
+        // Inhibiting high seeking leaves its f in the mean.
+        let inh = Inhibition {
+            seek_high: true,
+            ..Default::default()
+        };
+        let w = b.wheels(&p, inh);
+        close(w.left, (0.3 + left[1] + left[2]) / 3.0);
+    }
+
+    #[test]
+    fn no_stimulus_goes_straight_at_f() {
+        for preset in [Preset::Ref2017, Preset::PaperLinear] {
+            let b = Braitenberg::new(preset.params(), 4.0);
+            let w = b.wheels(&Percept::default(), Inhibition::default());
+            close(w.left, 0.3);
+            close(w.right, 0.3);
+        }
+    }
+
+    #[test]
+    fn seeking_turns_towards_and_avoidance_away() {
+        let b = Braitenberg::new(Preset::PaperLinear.params(), 4.0);
+        // Spot on the left: right wheel faster (turn left, towards it).
+        let p = Percept {
+            high: pair(0.6, 0.2),
+            ..Default::default()
+        };
+        let w = b.wheels(&p, Inhibition::default());
+        assert!(w.right > w.left);
+        // Agent on the left: left wheel faster (turn right, away).
+        let p = Percept {
+            agent: pair(0.6, 0.2),
+            ..Default::default()
+        };
+        let w = b.wheels(&p, Inhibition::default());
+        assert!(w.left > w.right);
+        let off = Inhibition {
+            avoid: true,
+            ..Default::default()
+        };
+        let w = b.wheels(&p, off);
+        close(w.left, w.right);
+    }
+}

@@ -1,0 +1,5 @@
+//! `cargo xtask`: the study driver.
+
+fn main() {
+    println!("tasks: (none yet)");
+}
