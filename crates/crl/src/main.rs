@@ -91,6 +91,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 exp.set_dyads(d);
             }
             let registry = Registry::builtin();
+            check_learners(&exp, &registry, &config)?;
             let mut opts = RunOptions::new(out.clone());
             opts.threads = threads;
             opts.force = force;
@@ -101,11 +102,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Check { config, set } => {
             let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
-            let registry = Registry::builtin();
-            for c in &exp.conditions {
-                crl::sim::build_agents(&exp, c, &registry)
-                    .map_err(|e| format!("{}: condition `{}`: {e}", config.display(), c.name))?;
-            }
+            check_learners(&exp, &Registry::builtin(), &config)?;
             println!(
                 "{}: ok ({} conditions)",
                 config.display(),
@@ -114,4 +111,18 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+/// Build one pair of agents per condition so that an unknown learner or a bad learner parameter
+/// is reported against the file before any work starts.
+fn check_learners(
+    exp: &Experiment,
+    registry: &Registry,
+    config: &std::path::Path,
+) -> Result<(), String> {
+    for c in &exp.conditions {
+        crl::sim::build_agents(exp, c, registry)
+            .map_err(|e| format!("{}: condition `{}`: {e}", config.display(), c.name))?;
+    }
+    Ok(())
 }

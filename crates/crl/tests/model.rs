@@ -1,0 +1,285 @@
+//! Scenario tests of the composed model against its definition (SPEC sections 1-6).
+
+use std::path::Path;
+
+use crl::config::{ConditionSection, Experiment, Model};
+use crl::registry::Registry;
+use crl::seed::SimRng;
+use crl::sim::{StepObserver, World, build_agents, play_round, simulate_dyad};
+use crl_adaptive::Action;
+use crl_body::{Percept, Pose, SensorParams, sense};
+use crl_game::{Layout, Location, matrix_game};
+use crl_reactive::{Braitenberg, Inhibition, Preset, ReactiveController};
+use glam::DVec2;
+use rand::SeedableRng;
+
+fn paper() -> Experiment {
+    Experiment::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+        &[],
+    )
+    .unwrap()
+}
+
+fn cond(exp: &Experiment, name: &str) -> ConditionSection {
+    exp.conditions
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap()
+        .clone()
+}
+
+#[test]
+fn paper_file_is_the_spec_defaults() {
+    let exp = paper();
+    let defaults = Experiment::from_str_at(
+        "[[condition]]\nname='x'\nmodel='crl'\npayoff={high=4,low=1}\nrounds=1\ndyads=1\n",
+        Path::new("x.toml"),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(exp.arena, defaults.arena);
+    assert_eq!(exp.body, defaults.body);
+    assert_eq!(exp.sensors, defaults.sensors);
+    assert_eq!(exp.reactive, defaults.reactive);
+    assert_eq!(exp.adaptive, defaults.adaptive);
+    assert_eq!(exp.rounds, defaults.rounds);
+    let names: Vec<_> = exp
+        .conditions
+        .iter()
+        .map(|c| (c.name.as_str(), c.rounds, c.dyads))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("high-ballistic", 50, 50),
+            ("high-dynamic", 50, 50),
+            ("low-ballistic", 60, 50),
+            ("low-dynamic", 60, 50)
+        ]
+    );
+}
+
+#[test]
+fn a_lone_reactive_agent_reaches_a_spot() {
+    let mut exp = paper();
+    // Put player 2 far outside sensor range so that only seeking acts on player 1.
+    exp.arena.start_2 = [100.0, 100.0];
+    let c = cond(&exp, "high-dynamic");
+    let world = World::new(&exp, &c);
+    let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
+    let mut game = SimRng::seed_from_u64(1);
+    let mut noise = SimRng::seed_from_u64(2);
+    for high_at in [Location::Top, Location::Bottom] {
+        for action in Action::ALL {
+            let layout = Layout::new(&world.arena, high_at);
+            let (res, steps) = play_round(
+                &world,
+                &agents,
+                &layout,
+                [action, Action::None],
+                &mut game,
+                &mut noise,
+                &mut (),
+            );
+            assert!(!res.timeout, "{high_at:?} {action:?} timed out");
+            assert!(res.high_winner.is_some(), "{high_at:?} {action:?}");
+            let got = res.spots[0].unwrap();
+            match action {
+                Action::GoHigh => assert_eq!(got, high_at, "go-high reaches the high spot"),
+                Action::GoLow => assert_eq!(got, high_at.other(), "go-low reaches the low spot"),
+                Action::None => {}
+            }
+            // A straight run takes about 0.34 s = 170 steps; steering costs a little more.
+            assert!(steps < 600, "{steps}");
+        }
+    }
+}
+
+#[test]
+fn avoidance_turns_away_from_an_agent_ahead_on_the_left() {
+    let quiet = SensorParams {
+        agent_noise: 0.0,
+        spot_noise: 0.0,
+        ..SensorParams::default()
+    };
+    let pose = Pose::new(DVec2::ZERO, 0.0);
+    let far = DVec2::new(1e3, 1e3);
+    let other = DVec2::new(1.5, 0.6);
+    let mut rng = SimRng::seed_from_u64(0);
+    let p: Percept = sense(&pose, far, far, other, &quiet, &mut rng);
+    assert!(p.agent.left > p.agent.right);
+    for preset in [Preset::Ref2017, Preset::PaperLinear] {
+        let b = Braitenberg::new(preset.params(), 4.0);
+        let w = b.wheels(&p, Inhibition::default());
+        // Left wheel faster: the body turns right (clockwise), away from the agent.
+        assert!(w.left > w.right, "{preset:?}: {w:?}");
+    }
+}
+
+/// Records which spot each body was launched towards.
+#[derive(Default)]
+struct Launches(Vec<[Location; 2]>);
+
+impl StepObserver for Launches {
+    fn round_start(&mut self, _: &Layout, _: [Action; 2], poses: &[Pose; 2]) {
+        let at = |p: &Pose| {
+            if p.heading.y > 0.0 {
+                Location::Top
+            } else {
+                Location::Bottom
+            }
+        };
+        self.0.push([at(&poses[0]), at(&poses[1])]);
+    }
+}
+
+#[test]
+fn ballistic_condition_is_the_matrix_game() {
+    let exp = paper();
+    let registry = Registry::builtin();
+    for name in ["high-ballistic", "low-ballistic"] {
+        let c = cond(&exp, name);
+        let world = World::new(&exp, &c);
+        // Every deterministic pair of choices, both layouts: exactly the matrix game.
+        let agents = build_agents(&exp, &c, &registry).unwrap();
+        let mut g = SimRng::seed_from_u64(0);
+        let mut n = SimRng::seed_from_u64(0);
+        for high_at in [Location::Top, Location::Bottom] {
+            let layout = Layout::new(&world.arena, high_at);
+            for a in [Action::GoHigh, Action::GoLow] {
+                for b in [Action::GoHigh, Action::GoLow] {
+                    let spot = |x: Action| {
+                        if x == Action::GoHigh {
+                            high_at
+                        } else {
+                            high_at.other()
+                        }
+                    };
+                    let (res, _) =
+                        play_round(&world, &agents, &layout, [a, b], &mut g, &mut n, &mut ());
+                    let expect = matrix_game([spot(a), spot(b)], &layout, &c.payoff);
+                    assert_eq!(res, expect, "{name} {high_at:?} {a:?} {b:?}");
+                }
+            }
+        }
+        // Whole dyads, `none` included: tie exactly when both went for the same spot.
+        for d in 0..20 {
+            let agents = build_agents(&exp, &c, &registry).unwrap();
+            let mut obs = Launches::default();
+            let rec = simulate_dyad(&world, agents, c.rounds, d, 1000 + d as u64, &mut obs);
+            assert_eq!(obs.0.len(), rec.rounds.len());
+            for (r, launched) in rec.rounds.iter().zip(&obs.0) {
+                let layout = Layout::new(&world.arena, r.high_at);
+                let expect = matrix_game(*launched, &layout, &c.payoff);
+                assert_eq!(
+                    r.payoffs, expect.payoffs,
+                    "{name} dyad {d} round {}",
+                    r.round
+                );
+                assert_eq!(r.high_winner.is_none(), launched[0] == launched[1]);
+                assert!(!r.timeout);
+            }
+        }
+    }
+}
+
+#[test]
+fn reactive_only_never_uses_the_adaptive_layer_and_adaptive_only_never_swerves() {
+    let mut exp = paper();
+    exp.conditions[1].model = Model::ReactiveOnly;
+    exp.conditions[1].dyads = 5;
+    let c = exp.conditions[1].clone();
+    let (m, _) = crl::run::condition_metrics(&exp, &c, &Registry::builtin()).unwrap();
+    assert_eq!(m.adaptive_reliance.mean, 0.0);
+    let mut exp = paper();
+    exp.conditions[1].model = Model::AdaptiveOnly;
+    let c = exp.conditions[1].clone();
+    let world = World::new(&exp, &c);
+    let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
+    let mut obs = Launches::default();
+    let rec = simulate_dyad(&world, agents, 30, 0, 9, &mut obs);
+    for (r, launched) in rec.rounds.iter().zip(&obs.0) {
+        assert_eq!(r.high_winner.is_none(), launched[0] == launched[1]);
+    }
+}
+
+/// FNV-1a over the bits of every pose of every step.
+struct Hasher(u64, u64);
+
+impl StepObserver for Hasher {
+    fn step(&mut self, _: u32, poses: &[Pose; 2]) {
+        for p in poses {
+            for x in [p.position.x, p.position.y, p.heading.x, p.heading.y] {
+                for b in x.to_bits().to_le_bytes() {
+                    self.0 ^= b as u64;
+                    self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        self.1 += 1;
+    }
+}
+
+#[test]
+fn golden_trajectory_hash() {
+    // A change to this hash means every trajectory changed: update it only for a deliberate,
+    // documented change of the model or of the random streams.
+    let exp = paper();
+    let c = cond(&exp, "high-dynamic");
+    let world = World::new(&exp, &c);
+    let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
+    let mut h = Hasher(0xcbf2_9ce4_8422_2325, 0);
+    let rec = simulate_dyad(
+        &world,
+        agents,
+        10,
+        0,
+        crl::seed::dyad_seed(1, "high-dynamic", 0),
+        &mut h,
+    );
+    let summary: Vec<String> = rec
+        .rounds
+        .iter()
+        .map(|r| format!("{}{}", r.actions[0].as_str(), r.steps))
+        .collect();
+    assert_eq!((h.0, h.1), GOLDEN, "rounds: {summary:?}");
+}
+
+const GOLDEN: (u64, u64) = (10344997929438798876, 2999);
+
+#[test]
+fn halving_dt_leaves_the_dynamic_metrics_within_their_standard_errors() {
+    // The paper's 50 dyads per condition. "Within their standard errors": the difference of the
+    // means is at most twice the standard error of the difference, sqrt(se1^2 + se2^2).
+    let registry = Registry::builtin();
+    for name in ["high-dynamic", "low-dynamic"] {
+        let exp = paper();
+        let c = cond(&exp, name);
+        let mut half = paper();
+        half.body.dt = exp.body.dt / 2.0;
+        let (a, _) = crl::run::condition_metrics(&exp, &c, &registry).unwrap();
+        let (b, _) = crl::run::condition_metrics(&half, &c, &registry).unwrap();
+        for (metric, x, y) in [
+            ("efficiency", a.efficiency, b.efficiency),
+            ("fairness", a.fairness, b.fairness),
+            ("stability", a.stability, b.stability),
+            (
+                "adaptive_reliance",
+                a.adaptive_reliance,
+                b.adaptive_reliance,
+            ),
+        ] {
+            let band = 2.0 * (x.se * x.se + y.se * y.se).sqrt();
+            assert!(
+                (x.mean - y.mean).abs() <= band,
+                "{name} {metric}: dt {} gives {:.4} ± {:.4}, dt/2 gives {:.4} ± {:.4}",
+                exp.body.dt,
+                x.mean,
+                x.se,
+                y.mean,
+                y.se
+            );
+        }
+    }
+}
