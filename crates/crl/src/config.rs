@@ -362,6 +362,17 @@ pub struct ConditionSection {
     /// Learner names for this condition, overriding `[adaptive].learners`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub learners: Option<[String; 2]>,
+    /// The human condition this one is compared with (`human-high-dynamic`, ...), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub human: Option<String>,
+}
+
+/// `[humans]`: where the human benchmark comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HumansSection {
+    /// The compact per-round table (as written by `crl humans`), relative to the experiment file.
+    pub table: PathBuf,
 }
 
 /// The whole experiment file.
@@ -389,9 +400,15 @@ pub struct Experiment {
     /// Round timing.
     #[serde(default)]
     pub rounds: RoundsSection,
+    /// The human benchmark, if the experiment compares with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub humans: Option<HumansSection>,
     /// The conditions, in output order.
     #[serde(rename = "condition", default)]
     pub conditions: Vec<ConditionSection>,
+    /// The folder of the experiment file: relative paths in it are resolved against this.
+    #[serde(skip)]
+    pub base_dir: PathBuf,
 }
 
 impl Experiment {
@@ -401,7 +418,14 @@ impl Experiment {
             file: path.to_owned(),
             source,
         })?;
-        Self::from_str_at(&text, path, overrides)
+        let mut exp = Self::from_str_at(&text, path, overrides)?;
+        exp.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(exp)
+    }
+
+    /// The human table's path, resolved against the experiment file's folder.
+    pub fn human_table(&self) -> Option<PathBuf> {
+        self.humans.as_ref().map(|h| self.base_dir.join(&h.table))
     }
 
     /// As [`Experiment::load`] for text already read; `path` names it in messages.
@@ -556,6 +580,17 @@ impl Experiment {
             }
             if c.dyads == 0 {
                 v.fail(&key("dyads"), "0".into(), "at least 1 dyad");
+            }
+            if let Some(h) = &c.human {
+                if crate::humans::HumanCondition::parse(h).is_none() {
+                    v.fail(&key("human"), format!("{h:?}"), "one of human-high-ballistic, human-high-dynamic, human-low-ballistic, human-low-dynamic");
+                } else if self.humans.is_none() {
+                    v.fail(
+                        &key("human"),
+                        format!("{h:?}"),
+                        "needs a [humans] section with the table",
+                    );
+                }
             }
         }
         match v.err {

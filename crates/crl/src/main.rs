@@ -42,6 +42,22 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Score the human data of Hawkins & Goldstone (2016) with the model's metrics.
+    Humans {
+        /// The raw data folder ({high,low}_conflict_{ballistic,dynamic}/completed/*.csv), or the
+        /// compact per-round table written by --table.
+        #[arg(long)]
+        data: PathBuf,
+        /// Output directory (summary.json and report.md).
+        #[arg(long, default_value = "results/humans")]
+        out: PathBuf,
+        /// Also write the compact per-round table to this file.
+        #[arg(long)]
+        table: Option<PathBuf>,
+        /// Overwrite existing results in --out.
+        #[arg(long)]
+        force: bool,
+    },
     /// Validate an experiment file without running it.
     Check {
         /// The experiment TOML.
@@ -96,6 +112,42 @@ fn run(cli: Cli) -> Result<(), String> {
             opts.threads = threads;
             opts.force = force;
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
+            print!("{}", summary.table());
+            println!("results in {}", out.display());
+            Ok(())
+        }
+        Command::Humans {
+            data,
+            out,
+            table,
+            force,
+        } => {
+            let d = if data.is_dir() {
+                crl::humans::import_dir(&data)
+            } else {
+                crl::humans::read_table(&data)
+            }
+            .map_err(|e| e.to_string())?;
+            if let Some(t) = table {
+                crl::run::write_all(&t, crl::humans::write_table(&d).as_bytes())
+                    .map_err(|e| format!("{}: {e}", t.display()))?;
+            }
+            if out.join("summary.json").exists() && !force {
+                return Err(format!(
+                    "{}: already holds results (summary.json); pass --force to overwrite",
+                    out.display()
+                ));
+            }
+            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let (sums, accs) = crl::humans::summarise(&d);
+            let mut summary = crl::summary::Summary::new("humans", 0, Vec::new());
+            summary.add_human_tests(&[], &[], &sums, &accs);
+            summary.conditions = sums;
+            crl::run::write_all(&out.join("report.md"), summary.report().as_bytes())
+                .map_err(|e| format!("{}: {e}", out.display()))?;
+            summary
+                .write(&out)
+                .map_err(|e| format!("{}: {e}", out.display()))?;
             print!("{}", summary.table());
             println!("results in {}", out.display());
             Ok(())

@@ -40,6 +40,9 @@ pub enum RunError {
         /// The registry's message.
         message: String,
     },
+    /// The human table could not be read.
+    #[error("human data: {0}")]
+    Humans(String),
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Threads(String),
@@ -141,7 +144,13 @@ struct Writers {
 }
 
 /// Result files of a run, in the order they are written.
-pub const OUTPUT_FILES: [&str; 4] = ["rounds.csv", "dyads.csv", "policies.csv", "summary.json"];
+pub const OUTPUT_FILES: [&str; 5] = [
+    "rounds.csv",
+    "dyads.csv",
+    "policies.csv",
+    "report.md",
+    "summary.json",
+];
 
 fn part(dir: &Path, name: &str) -> PathBuf {
     dir.join(format!("{name}.part"))
@@ -226,6 +235,14 @@ pub fn run_experiment(
     }
     let mut summary = Summary::new(&exp.experiment.name, exp.experiment.seed, conditions);
     summary.add_model_tests(&exp.conditions, &accs);
+    if let Some(table) = exp.human_table() {
+        let data =
+            crate::humans::read_table(&table).map_err(|e| RunError::Humans(e.to_string()))?;
+        let (hsum, haccs) = crate::humans::summarise(&data);
+        summary.add_human_tests(&exp.conditions, &accs, &hsum, &haccs);
+        summary.conditions.extend(hsum);
+    }
+    crate::run::write_all(&out.join("report.md"), summary.report().as_bytes()).map_err(io(out))?;
     summary.write(out).map_err(io(out))?;
     Ok(summary)
 }

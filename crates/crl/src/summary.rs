@@ -172,6 +172,171 @@ impl Summary {
         }
     }
 
+    /// The human comparison: Kruskal-Wallis over the human groups, Mann-Whitney of each model
+    /// condition against the human condition it names, and ballistic vs dynamic within the
+    /// humans at each payoff.
+    pub fn add_human_tests(
+        &mut self,
+        conds: &[ConditionSection],
+        accs: &[ConditionAccumulator],
+        humans: &[ConditionSummary],
+        haccs: &[ConditionAccumulator],
+    ) {
+        let hnames: Vec<&str> = humans.iter().map(|h| h.name.as_str()).collect();
+        let hrefs: Vec<&ConditionAccumulator> = haccs.iter().collect();
+        self.add_kruskal(&hnames, &hrefs, &METRICS);
+        for (c, acc) in conds.iter().zip(accs) {
+            if let Some(h) = &c.human
+                && let Some(j) = hnames.iter().position(|n| n == h)
+            {
+                self.add_mann_whitney((&c.name, acc), (h, &haccs[j]), &METRICS);
+            }
+        }
+        for (i, a) in humans.iter().enumerate() {
+            for (j, b) in humans.iter().enumerate() {
+                if a.payoff == b.payoff && a.mode == "ballistic" && b.mode == "dynamic" {
+                    self.add_mann_whitney((&a.name, &haccs[i]), (&b.name, &haccs[j]), &METRICS);
+                }
+            }
+        }
+    }
+
+    fn condition(&self, name: &str) -> Option<&ConditionSummary> {
+        self.conditions.iter().find(|c| c.name == name)
+    }
+
+    /// The readable Markdown report: conditions, model beside human, and every test.
+    pub fn report(&self) -> String {
+        let ms = |m: &MeanSe| {
+            if m.n == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.3} ± {:.3} (n={})", m.mean, m.se, m.n)
+            }
+        };
+        let pv = |p: f64| {
+            if p.is_nan() {
+                "–".to_string()
+            } else if p < 0.001 {
+                format!("{p:.1e}")
+            } else {
+                format!("{p:.3}")
+            }
+        };
+        let mut s = format!(
+            "# {} (seed {})
+
+",
+            self.experiment, self.seed
+        );
+        s += "Mean ± standard error (population std / sqrt(n), as in Hawkins & Goldstone's analysis). ";
+        s += "Efficiency and fairness: n = dyads; stability: n = pooled surprisal values (bits, lower is more stable); ";
+        s += "adaptive reliance: n = agents.
+
+## Conditions
+
+";
+        s += "| condition | model | mode | payoff | dyads | rounds | efficiency | fairness | stability | adaptive reliance |
+";
+        s += "|---|---|---|---|---|---|---|---|---|---|
+";
+        for c in &self.conditions {
+            s += &format!(
+                "| {} | {} | {} | {}-{} | {} | {} | {} | {} | {} | {} |
+",
+                c.name,
+                c.model,
+                c.mode,
+                c.payoff.high,
+                c.payoff.low,
+                c.dyads,
+                c.rounds,
+                ms(&c.efficiency),
+                ms(&c.fairness),
+                ms(&c.stability),
+                ms(&c.adaptive_reliance)
+            );
+        }
+        let pairs: Vec<&TestEntry> = self
+            .tests
+            .iter()
+            .filter(|t| t.test == "mann-whitney")
+            .collect();
+        let mut seen: Vec<(String, String)> = Vec::new();
+        for t in &pairs {
+            let key = (t.groups[0].clone(), t.groups[1].clone());
+            if seen.contains(&key) {
+                continue;
+            }
+            seen.push(key.clone());
+            s += &format!(
+                "
+## {} vs {}
+
+Mann-Whitney U (two-sided, normal approximation, tie and continuity corrected; U of {}).
+
+",
+                key.0, key.1, key.0
+            );
+            s += &format!(
+                "| metric | {} | {} | U | p |
+|---|---|---|---|---|
+",
+                key.0, key.1
+            );
+            for u in pairs
+                .iter()
+                .filter(|u| u.groups[0] == key.0 && u.groups[1] == key.1)
+            {
+                let get = |name: &str| {
+                    self.condition(name).map(|c| match u.metric.as_str() {
+                        "efficiency" => c.efficiency,
+                        "fairness" => c.fairness,
+                        "stability" => c.stability,
+                        _ => c.adaptive_reliance,
+                    })
+                };
+                let (a, b) = (get(&key.0), get(&key.1));
+                s += &format!(
+                    "| {} | {} | {} | {:.1} | {} |
+",
+                    u.metric,
+                    a.map(|m| ms(&m)).unwrap_or_default(),
+                    b.map(|m| ms(&m)).unwrap_or_default(),
+                    u.statistic,
+                    pv(u.p)
+                );
+            }
+        }
+        let kw: Vec<&TestEntry> = self
+            .tests
+            .iter()
+            .filter(|t| t.test == "kruskal-wallis")
+            .collect();
+        if !kw.is_empty() {
+            s += "
+## Kruskal-Wallis
+
+H, tie-corrected; p from chi-squared with groups - 1 degrees of freedom.
+
+";
+            s += "| groups | metric | H | p |
+|---|---|---|---|
+";
+            for t in kw {
+                s += &format!(
+                    "| {} | {} | {:.3} | {} |
+",
+                    t.groups.join(", "),
+                    t.metric,
+                    t.statistic,
+                    pv(t.p)
+                );
+            }
+        }
+        s
+    }
+
     /// Write `summary.json` (atomically: a temporary file renamed into place).
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         let mut text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;

@@ -165,4 +165,21 @@ mod tests {
         // Identical samples: p = 1.
         assert_eq!(mann_whitney(&[1.0, 1.0], &[1.0, 1.0]).p, 1.0);
     }
+
+    #[test]
+    fn agree_with_scipy_on_tied_samples() {
+        // scipy.stats.kruskal(a, b, c) and
+        // scipy.stats.mannwhitneyu(x, y, alternative="two-sided", method="asymptotic") (scipy 1.x).
+        let a = [2.9, 3.0, 2.5, 2.6, 3.2, 3.0, 2.5];
+        let b = [3.8, 2.7, 4.0, 2.4, 3.0];
+        let c = [2.8, 3.4, 3.7, 2.2, 2.0, 3.4];
+        let r = kruskal_wallis(&[&a, &b, &c]);
+        close(r.statistic, 0.7997725362211358, 1e-12);
+        close(r.p, 0.6703962871364392, 1e-12);
+        let x = [19.0, 22.0, 16.0, 29.0, 24.0, 22.0];
+        let y = [20.0, 11.0, 17.0, 12.0, 16.0, 17.0, 11.0];
+        let r = mann_whitney(&x, &y);
+        close(r.statistic, 37.5, 1e-12);
+        close(r.p, 0.021540306163080523, 1e-12);
+    }
 }
