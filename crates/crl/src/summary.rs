@@ -217,6 +217,8 @@ impl Summary {
         let pv = |p: f64| {
             if p.is_nan() {
                 "–".to_string()
+            } else if p == 0.0 {
+                "< 1e-300".to_string()
             } else if p < 0.001 {
                 format!("{p:.1e}")
             } else {
