@@ -453,6 +453,7 @@ pub fn summarise(
             name: c.name(),
             model: "human".into(),
             mode: c.mode.as_str().into(),
+            learners: Vec::new(),
             payoff: crate::summary::PayoffJson {
                 high: c.high_payoff(),
                 low: 1.0,

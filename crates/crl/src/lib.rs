@@ -9,6 +9,7 @@
 //! This is the only crate that reads TOML, touches the file system or knows about threads.
 
 pub mod config;
+pub mod conformance;
 pub mod humans;
 pub mod registry;
 pub mod run;

@@ -216,7 +216,12 @@ pub fn run_experiment(
     for cond in &exp.conditions {
         let _span = tracing::info_span!("condition", name = %cond.name).entered();
         let acc = run_condition(exp, cond, registry, &pool, opts.batch.max(1), &mut w, out)?;
-        conditions.push(ConditionSummary::new(cond, acc.metrics(), &acc));
+        conditions.push(ConditionSummary::new(
+            cond,
+            exp.learners_for(cond),
+            acc.metrics(),
+            &acc,
+        ));
         accs.push(acc);
         tracing::info!(condition = %cond.name, "done");
     }
@@ -406,11 +411,21 @@ pub fn condition_metrics(
 
 impl ConditionSummary {
     /// The summary entry of a model condition.
-    pub fn new(c: &ConditionSection, m: MetricSummary, acc: &ConditionAccumulator) -> Self {
+    pub fn new(
+        c: &ConditionSection,
+        learners: &[String; 2],
+        m: MetricSummary,
+        acc: &ConditionAccumulator,
+    ) -> Self {
+        let learners = match c.model {
+            crate::config::Model::ReactiveOnly => vec!["none".to_string(), "none".to_string()],
+            _ => learners.to_vec(),
+        };
         ConditionSummary {
             name: c.name.clone(),
             model: c.model.as_str().to_owned(),
             mode: c.model.mode().as_str().to_owned(),
+            learners,
             payoff: PayoffJson {
                 high: c.payoff.high,
                 low: c.payoff.low,

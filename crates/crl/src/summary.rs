@@ -28,6 +28,8 @@ pub struct ConditionSummary {
     pub model: String,
     /// `ballistic` or `dynamic`.
     pub mode: String,
+    /// The learners of player 1 and player 2 (empty for humans).
+    pub learners: Vec<String>,
     /// Payoffs.
     pub payoff: PayoffJson,
     /// Rounds per dyad (the most any dyad played, for humans).
@@ -356,7 +358,7 @@ H, tie-corrected; p from chi-squared with groups - 1 degrees of freedom.
             }
         };
         let mut s = format!(
-            "{:<22} {:<14} {:<10} {:>6} {:>6} {:>15} {:>15} {:>15} {:>15}\n",
+            "{:<26} {:<14} {:<10} {:>6} {:>6} {:>15} {:>15} {:>15} {:>15}\n",
             "condition",
             "model",
             "mode",
@@ -369,7 +371,7 @@ H, tie-corrected; p from chi-squared with groups - 1 degrees of freedom.
         );
         for c in &self.conditions {
             s += &format!(
-                "{:<22} {:<14} {:<10} {:>6} {:>6} {:>15} {:>15} {:>15} {:>15}\n",
+                "{:<26} {:<14} {:<10} {:>6} {:>6} {:>15} {:>15} {:>15} {:>15}\n",
                 c.name,
                 c.model,
                 c.mode,
