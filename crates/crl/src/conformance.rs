@@ -24,6 +24,9 @@ pub const ROUNDS: usize = 300;
 /// The high payoffs the check plays at (low is 1).
 pub const PAYOFFS: [f64; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
+/// Each round's action and the policies after learning from it.
+type Trace = Vec<(Action, [[f64; 3]; 3])>;
+
 /// Run the conformance check on the learner built by `make`. Returns every failure found.
 pub fn check_learner<F>(make: F) -> Result<(), Vec<String>>
 where
@@ -38,7 +41,7 @@ where
             payoffs,
             player: 0,
         };
-        let run = |seed: u64| -> Result<Vec<(Action, [[f64; 3]; 3])>, String> {
+        let run = |seed: u64| -> Result<Trace, String> {
             let mut l = make(&cx)?;
             let mut rng = SimRng::seed_from_u64(seed);
             let mut env = SimRng::seed_from_u64(seed ^ 0xABCD);
