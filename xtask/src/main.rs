@@ -1,5 +1,157 @@
-//! `cargo xtask`: the study driver.
+//! `cargo xtask <task>`: the study driver. A thin shell over `crl-studies`; `cargo xtask` alone
+//! lists the tasks.
 
-fn main() {
-    println!("tasks: (none yet)");
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use clap::{Args, Parser, Subcommand};
+use crl_studies::StudyOptions;
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    about = "Studies of the CRL toolkit",
+    arg_required_else_help = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// The paper study: the 2 x 2 design beside the humans, with figures (experiments/paper.toml).
+    Paper(Common),
+    /// The ablation: CRL vs reactive-only vs adaptive-only (experiments/ablation.toml).
+    Ablate(Common),
+    /// The payoff sweep 1-1 .. 32-1 (experiments/sweep.toml), or a parameter grid with --set K=V1,V2.
+    Sweep(Common),
+    /// Conventions of chosen dyads: outcome per round and surprisal (experiments/paper.toml).
+    Conventions {
+        #[command(flatten)]
+        common: Common,
+        /// The condition of paper.toml to look at.
+        #[arg(long, default_value = "high-dynamic")]
+        condition: String,
+        /// A dyad to show (repeatable). Default: 0, 1, 2.
+        #[arg(long = "dyad", id = "dyad")]
+        chosen: Vec<u32>,
+    },
+}
+
+#[derive(Args)]
+struct Common {
+    /// Results folder (default: target/studies/<task>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Dyads per condition.
+    #[arg(long)]
+    dyads: Option<u32>,
+    /// Experiment seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Override a parameter, KEY=VALUE (repeatable). For `sweep`, KEY=V1,V2,... sweeps it.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Overwrite existing results.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
+    let mut o = StudyOptions::new(
+        c.out
+            .clone()
+            .unwrap_or_else(|| root().join("target/studies").join(task)),
+    );
+    o.dyads = c.dyads;
+    o.seed = c.seed;
+    o.threads = c.threads;
+    o.force = c.force;
+    if !grid {
+        o.set = c.set.clone();
+    }
+    if !c.quiet {
+        // indicatif hides the bar by itself when stderr is not a terminal.
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} dyads ({elapsed})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(task.to_string());
+        o.progress = Some(Arc::new(move |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+            if done == total {
+                bar.finish_and_clear();
+            }
+        }));
+    }
+    o
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let registry = crl::Registry::builtin();
+    let experiments = root().join("experiments");
+    let result = match &cli.task {
+        Task::Paper(c) => {
+            let o = options("paper", c, false);
+            crl_studies::paper(&experiments, &o, &registry)
+                .map(|s| (s, o.out, "paper.svg, topview.svg"))
+        }
+        Task::Ablate(c) => {
+            let o = options("ablate", c, false);
+            crl_studies::ablate(&experiments, &o, &registry).map(|s| (s, o.out, "ablation.svg"))
+        }
+        Task::Sweep(c) => {
+            let grid = c.set.iter().any(|s| s.contains(','));
+            let o = options("sweep", c, grid);
+            let g: Vec<String> = if grid { c.set.clone() } else { Vec::new() };
+            crl_studies::sweep(&experiments, &o, &g, &registry)
+                .map(|s| (s, o.out, "sweep.svg, reliance_by_round.csv"))
+        }
+        Task::Conventions {
+            common,
+            condition,
+            chosen,
+        } => {
+            let o = options("conventions", common, false);
+            let d = if chosen.is_empty() {
+                vec![0, 1, 2]
+            } else {
+                chosen.clone()
+            };
+            crl_studies::conventions(&experiments, &o, condition, &d, &registry)
+                .map(|s| (s, o.out, "conventions.svg"))
+        }
+    };
+    match result {
+        Ok((summary, out, figures)) => {
+            print!("{}", summary.table());
+            println!(
+                "results in {} (report.md, summary.json, {figures})",
+                out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }

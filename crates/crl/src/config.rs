@@ -362,6 +362,10 @@ pub struct ConditionSection {
     /// Learner names for this condition, overriding `[adaptive].learners`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub learners: Option<[String; 2]>,
+    /// Another condition of this file this one is compared with by Mann-Whitney on every metric
+    /// (the ablation compares each ablated model with full CRL).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<String>,
     /// The human condition this one is compared with (`human-high-dynamic`, ...), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub human: Option<String>,
@@ -580,6 +584,15 @@ impl Experiment {
             }
             if c.dyads == 0 {
                 v.fail(&key("dyads"), "0".into(), "at least 1 dyad");
+            }
+            if let Some(b) = &c.baseline
+                && (b == &c.name || !self.conditions.iter().any(|o| &o.name == b))
+            {
+                v.fail(
+                    &key("baseline"),
+                    format!("{b:?}"),
+                    "the name of another condition of this file",
+                );
             }
             if let Some(h) = &c.human {
                 if crate::humans::HumanCondition::parse(h).is_none() {

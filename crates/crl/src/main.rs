@@ -41,6 +41,9 @@ enum Command {
         /// Overwrite existing results in --out.
         #[arg(long)]
         force: bool,
+        /// No progress bar (it is also hidden when stderr is not a terminal).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Score the human data of Hawkins & Goldstone (2016) with the model's metrics.
     Humans {
@@ -95,6 +98,7 @@ fn run(cli: Cli) -> Result<(), String> {
             dyads,
             set,
             force,
+            quiet,
         } => {
             let mut exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             if let Some(s) = seed {
@@ -111,6 +115,23 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut opts = RunOptions::new(out.clone());
             opts.threads = threads;
             opts.force = force;
+            if !quiet {
+                let bar = indicatif::ProgressBar::new(0);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "[{bar:40}] {pos}/{len} dyads ({elapsed})",
+                    )
+                    .map_err(|e| e.to_string())?
+                    .progress_chars("=> "),
+                );
+                opts.progress = Some(std::sync::Arc::new(move |done, total| {
+                    bar.set_length(total);
+                    bar.set_position(done);
+                    if done == total {
+                        bar.finish_and_clear();
+                    }
+                }));
+            }
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
             print!("{}", summary.table());
             println!("results in {}", out.display());

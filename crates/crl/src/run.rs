@@ -15,7 +15,7 @@ use crate::config::{ConditionSection, Experiment};
 use crate::registry::Registry;
 use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
 use crate::seed;
-use crate::sim::{DyadRecord, World, build_agents, simulate_dyad};
+use crate::sim::{DyadRecord, TrajectoryRecorder, World, build_agents, simulate_dyad};
 use crate::summary::{ConditionSummary, PayoffJson, Summary};
 
 /// What can go wrong in a run.
@@ -49,7 +49,7 @@ pub enum RunError {
 }
 
 /// Options of a run beyond the experiment file.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct RunOptions {
     /// Output directory.
     pub out: PathBuf,
@@ -59,6 +59,10 @@ pub struct RunOptions {
     pub force: bool,
     /// Dyads per parallel batch: bounds memory (rows are written after every batch).
     pub batch: usize,
+    /// `(condition, dyad)` pairs whose trajectories are recorded to `trajectories/`.
+    pub record: Vec<(String, u32)>,
+    /// Called after every batch with (dyads done, dyads in all).
+    pub progress: Option<std::sync::Arc<ProgressHook>>,
 }
 
 impl RunOptions {
@@ -69,6 +73,8 @@ impl RunOptions {
             threads: 0,
             force: false,
             batch: 1024,
+            record: Vec::new(),
+            progress: None,
         }
     }
 }
@@ -168,11 +174,52 @@ pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
         .collect()
 }
 
-/// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv` and
-/// `summary.json` into `opts.out`. Files are written under a `.part` name and renamed when
-/// complete, `summary.json` last, so a directory with a `summary.json` is complete.
+/// One condition to run, with the experiment whose parameters it uses. A study that sweeps a
+/// parameter runs several jobs whose experiments differ in that parameter.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Parameters in force.
+    pub exp: Experiment,
+    /// The condition.
+    pub cond: ConditionSection,
+}
+
+/// The jobs of one experiment file: its conditions in order.
+pub fn jobs_of(exp: &Experiment) -> Vec<Job> {
+    exp.conditions
+        .iter()
+        .map(|c| Job {
+            exp: exp.clone(),
+            cond: c.clone(),
+        })
+        .collect()
+}
+
+/// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv`,
+/// `report.md` and `summary.json` into `opts.out`. Files are written under a `.part` name and
+/// renamed when complete, `summary.json` last, so a directory with a `summary.json` is complete.
 pub fn run_experiment(
     exp: &Experiment,
+    registry: &Registry,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
+    run_jobs(
+        &exp.experiment.name,
+        exp.experiment.seed,
+        &jobs_of(exp),
+        exp.human_table().as_deref(),
+        registry,
+        opts,
+    )
+}
+
+/// Run a list of jobs into one results directory (see [`run_experiment`]). `humans` is the
+/// compact human table to compare with, if any.
+pub fn run_jobs(
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    humans: Option<&Path>,
     registry: &Registry,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
@@ -188,12 +235,16 @@ pub fn run_experiment(
         }
     }
     // Build one pair per condition up front so a bad learner name fails before any work.
-    for c in &exp.conditions {
-        build_agents(exp, c, registry).map_err(|message| RunError::Learner {
-            condition: c.name.clone(),
+    for j in jobs {
+        build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
+            condition: j.cond.name.clone(),
             message,
         })?;
     }
+    let human_data = match humans {
+        Some(t) => Some(crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?),
+        None => None,
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -211,19 +262,25 @@ pub fn run_experiment(
         dyads: open("dyads.csv")?,
         policies: open("policies.csv")?,
     };
+    let total: u64 = jobs.iter().map(|j| j.cond.dyads as u64).sum();
+    let mut progress = Progress {
+        done: 0,
+        total,
+        hook: opts.progress.as_deref(),
+    };
     let mut conditions = Vec::new();
     let mut accs = Vec::new();
-    for cond in &exp.conditions {
-        let _span = tracing::info_span!("condition", name = %cond.name).entered();
-        let acc = run_condition(exp, cond, registry, &pool, opts.batch.max(1), &mut w, out)?;
+    for j in jobs {
+        let _span = tracing::info_span!("condition", name = %j.cond.name).entered();
+        let acc = run_condition(j, registry, &pool, opts, &mut w, &mut progress)?;
         conditions.push(ConditionSummary::new(
-            cond,
-            exp.learners_for(cond),
+            &j.cond,
+            j.exp.learners_for(&j.cond),
             acc.metrics(),
             &acc,
         ));
         accs.push(acc);
-        tracing::info!(condition = %cond.name, "done");
+        tracing::info!(condition = %j.cond.name, "done");
     }
     for (name, wr) in [
         ("rounds.csv", &mut w.rounds),
@@ -238,13 +295,12 @@ pub fn run_experiment(
         let from = part(out, name);
         std::fs::rename(&from, out.join(name)).map_err(io(&from))?;
     }
-    let mut summary = Summary::new(&exp.experiment.name, exp.experiment.seed, conditions);
-    summary.add_model_tests(&exp.conditions, &accs);
-    if let Some(table) = exp.human_table() {
-        let data =
-            crate::humans::read_table(&table).map_err(|e| RunError::Humans(e.to_string()))?;
+    let conds: Vec<ConditionSection> = jobs.iter().map(|j| j.cond.clone()).collect();
+    let mut summary = Summary::new(name, seed, conditions);
+    summary.add_model_tests(&conds, &accs);
+    if let Some(data) = human_data {
         let (hsum, haccs) = crate::humans::summarise(&data);
-        summary.add_human_tests(&exp.conditions, &accs, &hsum, &haccs);
+        summary.add_human_tests(&conds, &accs, &hsum, &haccs);
         summary.conditions.extend(hsum);
     }
     crate::run::write_all(&out.join("report.md"), summary.report().as_bytes()).map_err(io(out))?;
@@ -252,36 +308,116 @@ pub fn run_experiment(
     Ok(summary)
 }
 
+/// A progress hook: called with (dyads done, dyads in all) after every batch.
+pub type ProgressHook = dyn Fn(u64, u64) + Send + Sync;
+
+struct Progress<'a> {
+    done: u64,
+    total: u64,
+    hook: Option<&'a ProgressHook>,
+}
+
+impl Progress<'_> {
+    fn advance(&mut self, n: u64) {
+        self.done += n;
+        if let Some(h) = self.hook {
+            h(self.done, self.total);
+        }
+    }
+}
+
 fn run_condition(
-    exp: &Experiment,
-    cond: &ConditionSection,
+    job: &Job,
     registry: &Registry,
     pool: &rayon::ThreadPool,
-    batch: usize,
+    opts: &RunOptions,
     w: &mut Writers,
-    out: &Path,
+    progress: &mut Progress<'_>,
 ) -> Result<ConditionAccumulator, RunError> {
+    let (exp, cond) = (&job.exp, &job.cond);
     let world = World::new(exp, cond);
     let mut acc = ConditionAccumulator::default();
+    let batch = opts.batch.max(1) as u32;
+    let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
     let mut start = 0u32;
     while start < cond.dyads {
-        let end = cond.dyads.min(start.saturating_add(batch as u32));
-        let dyads: Vec<DyadRecord> = pool.install(|| {
+        let end = cond.dyads.min(start.saturating_add(batch));
+        let dyads: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
             (start..end)
                 .into_par_iter()
                 .map(|d| {
                     let agents = build_agents(exp, cond, registry).expect("checked before the run");
                     let s = seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
-                    simulate_dyad(&world, agents, cond.rounds, d, s, &mut ())
+                    if recorded(d) {
+                        let mut rec = TrajectoryRecorder::default();
+                        let r = simulate_dyad(&world, agents, cond.rounds, d, s, &mut rec);
+                        (r, Some(rec))
+                    } else {
+                        (
+                            simulate_dyad(&world, agents, cond.rounds, d, s, &mut ()),
+                            None,
+                        )
+                    }
                 })
                 .collect()
         });
-        for d in &dyads {
-            write_dyad(cond, d, &mut acc, w, out)?;
+        for (d, rec) in &dyads {
+            write_dyad(cond, d, &mut acc, w, &opts.out)?;
+            if let Some(rec) = rec {
+                write_trajectory(&opts.out, cond, &world, d, rec)?;
+            }
         }
+        progress.advance((end - start) as u64);
         start = end;
     }
     Ok(acc)
+}
+
+/// Where the recorded trajectory of a dyad is written.
+pub fn trajectory_path(out: &Path, condition: &str, dyad: u32) -> PathBuf {
+    out.join("trajectories")
+        .join(format!("{condition}-dyad{dyad}.csv"))
+}
+
+fn write_trajectory(
+    out: &Path,
+    cond: &ConditionSection,
+    world: &World,
+    d: &DyadRecord,
+    rec: &TrajectoryRecorder,
+) -> Result<(), RunError> {
+    let path = trajectory_path(out, &cond.name, d.dyad);
+    let dir = path.parent().expect("has a parent");
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut s = String::with_capacity(rec.rows.len() * 96);
+    // The arena geometry first, as comments, so a trajectory file can be drawn on its own.
+    let a = &world.arena;
+    s += &format!(
+        "# top={},{} bottom={},{} reach_radius={} tie_radius={} body_radius={} dt={}\n",
+        a.top.x,
+        a.top.y,
+        a.bottom.x,
+        a.bottom.y,
+        a.reach_radius,
+        a.tie_radius,
+        world.contact_distance / 2.0,
+        world.dt
+    );
+    s += "round,step,x1,y1,hx1,hy1,x2,y2,hx2,hy2\n";
+    for (round, step, p) in &rec.rows {
+        s += &format!(
+            "{round},{step},{},{},{},{},{},{},{},{}\n",
+            p[0].position.x,
+            p[0].position.y,
+            p[0].heading.x,
+            p[0].heading.y,
+            p[1].position.x,
+            p[1].position.y,
+            p[1].heading.x,
+            p[1].heading.y
+        );
+    }
+    write_all(&path, s.as_bytes()).map_err(io(&path))
 }
 
 fn write_dyad(
@@ -450,4 +586,17 @@ pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     f.write_all(bytes)?;
     f.sync_all()?;
     std::fs::rename(tmp, path)
+}
+
+/// Simulate dyad `d` of a job exactly as a run does (same seed, same streams), in memory.
+pub fn simulate_one<O: crate::sim::StepObserver>(
+    job: &Job,
+    registry: &Registry,
+    d: u32,
+    obs: &mut O,
+) -> Result<DyadRecord, String> {
+    let world = World::new(&job.exp, &job.cond);
+    let agents = build_agents(&job.exp, &job.cond, registry)?;
+    let s = seed::dyad_seed(job.exp.experiment.seed, &job.cond.name, d as u64);
+    Ok(simulate_dyad(&world, agents, job.cond.rounds, d, s, obs))
 }

@@ -156,6 +156,33 @@ pub trait StepObserver {
     fn round_start(&mut self, _layout: &Layout, _actions: [Action; 2], _poses: &[Pose; 2]) {}
     /// Called after every step with the poses after contact resolution.
     fn step(&mut self, _step: u32, _poses: &[Pose; 2]) {}
+    /// Called when a play ends: `counted` is false for a play that is replayed.
+    fn round_end(&mut self, _round: u32, _counted: bool) {}
+}
+
+/// Records every pose of every counted round (replayed plays are dropped).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrajectoryRecorder {
+    /// `(round, step, poses)`; step 0 is the launch pose.
+    pub rows: Vec<(u32, u32, [Pose; 2])>,
+    pending: Vec<(u32, [Pose; 2])>,
+}
+
+impl StepObserver for TrajectoryRecorder {
+    fn round_start(&mut self, _: &Layout, _: [Action; 2], poses: &[Pose; 2]) {
+        self.pending.clear();
+        self.pending.push((0, *poses));
+    }
+    fn step(&mut self, step: u32, poses: &[Pose; 2]) {
+        self.pending.push((step, *poses));
+    }
+    fn round_end(&mut self, round: u32, counted: bool) {
+        if counted {
+            self.rows
+                .extend(self.pending.drain(..).map(|(s, p)| (round, s, p)));
+        }
+        self.pending.clear();
+    }
 }
 
 impl StepObserver for () {}
@@ -334,9 +361,11 @@ pub fn simulate_dyad<O: StepObserver>(
                 && world.timeout_policy == TimeoutPolicy::Replay
                 && replays < world.max_replays
             {
+                obs.round_end(round, false);
                 replays += 1;
                 continue;
             }
+            obs.round_end(round, true);
             break (layout, actions, res, steps);
         };
         let next = [own_state(&res, 0), own_state(&res, 1)];

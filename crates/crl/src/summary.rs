@@ -162,6 +162,13 @@ impl Summary {
         let names: Vec<&str> = conds.iter().map(|c| c.name.as_str()).collect();
         let refs: Vec<&ConditionAccumulator> = accs.iter().collect();
         self.add_kruskal(&names, &refs, &METRICS);
+        for (i, c) in conds.iter().enumerate() {
+            if let Some(b) = &c.baseline
+                && let Some(j) = conds.iter().position(|o| &o.name == b)
+            {
+                self.add_mann_whitney((&c.name, &accs[i]), (b, &accs[j]), &METRICS);
+            }
+        }
         for (i, a) in conds.iter().enumerate() {
             for (j, b) in conds.iter().enumerate() {
                 if a.payoff == b.payoff

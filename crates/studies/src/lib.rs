@@ -1,0 +1,514 @@
+//! The studies of the CRL toolkit (SPEC section 10) as library code, so that they are tested and
+//! the `xtask` driver stays thin: the paper experiment beside the humans, the ablation, the
+//! payoff sweep (or any parameter grid), and the conventions of chosen dyads, each writing its
+//! results and its SVG figures into one folder.
+//!
+//! Key items: [`StudyOptions`], [`paper`], [`ablate`], [`sweep`], [`conventions`], [`parse_grid`],
+//! and the [`figures`] module.
+//!
+//! This crate knows nothing of the model's internals beyond the orchestrator's public API.
+
+use std::path::{Path, PathBuf};
+
+use crl::run::{Job, RunOptions, jobs_of, run_jobs, simulate_one};
+use crl::sim::TrajectoryRecorder;
+use crl::summary::Summary;
+use crl::{Experiment, Registry};
+use crl_metrics::{Code, DyadStability, MeanSe};
+
+pub mod figures;
+
+use figures::{ConventionRow, SweepPoint, TopView};
+
+/// What can go wrong in a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// The experiment file.
+    #[error(transparent)]
+    Config(#[from] crl::ConfigError),
+    /// The run.
+    #[error(transparent)]
+    Run(#[from] crl::RunError),
+    /// A figure.
+    #[error(transparent)]
+    Figure(#[from] figures::FigureError),
+    /// Anything else, with its message.
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Options every study takes.
+#[derive(Clone)]
+pub struct StudyOptions {
+    /// Results folder.
+    pub out: PathBuf,
+    /// Dyads per condition (overrides the file).
+    pub dyads: Option<u32>,
+    /// Experiment seed (overrides the file).
+    pub seed: Option<u64>,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// `KEY=VALUE` overrides of any parameter.
+    pub set: Vec<String>,
+    /// Overwrite existing results.
+    pub force: bool,
+    /// Progress hook for long runs.
+    pub progress: Option<std::sync::Arc<crl::run::ProgressHook>>,
+}
+
+impl StudyOptions {
+    /// Defaults writing to `out`.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            dyads: None,
+            seed: None,
+            threads: 0,
+            set: Vec::new(),
+            force: false,
+            progress: None,
+        }
+    }
+    fn run_options(&self, out: &Path) -> RunOptions {
+        let mut o = RunOptions::new(out);
+        o.threads = self.threads;
+        o.force = self.force;
+        o.progress = self.progress.clone();
+        o
+    }
+}
+
+/// Load an experiment file with the study's overrides.
+pub fn load(file: &Path, opts: &StudyOptions, extra: &[String]) -> Result<Experiment, StudyError> {
+    let mut set = opts.set.clone();
+    set.extend_from_slice(extra);
+    let mut exp = Experiment::load(file, &set)?;
+    if let Some(s) = opts.seed {
+        exp.experiment.seed = s;
+    }
+    if let Some(d) = opts.dyads {
+        if d == 0 {
+            return Err(StudyError::Other("--dyads 0: at least 1 dyad".into()));
+        }
+        exp.set_dyads(d);
+    }
+    Ok(exp)
+}
+
+/// The paper study: the 2 x 2 design beside the humans; `paper.svg` (figure a) and
+/// `topview.svg` (figure e: round 1 of dyad 0 of the first dynamic condition).
+pub fn paper(
+    experiments: &Path,
+    opts: &StudyOptions,
+    registry: &Registry,
+) -> Result<Summary, StudyError> {
+    let exp = load(&experiments.join("paper.toml"), opts, &[])?;
+    let mut ro = opts.run_options(&opts.out);
+    let dynamic = exp
+        .conditions
+        .iter()
+        .find(|c| c.model.mode() == crl_game::Mode::Dynamic)
+        .map(|c| c.name.clone());
+    if let Some(d) = &dynamic {
+        ro.record.push((d.clone(), 0));
+    }
+    let summary = crl::run_experiment(&exp, registry, &ro)?;
+    figures::paper_figure(&summary, &opts.out.join("paper.svg"))?;
+    if let Some(d) = dynamic {
+        let traj = crl::run::trajectory_path(&opts.out, &d, 0);
+        let rounds = read_rounds(&opts.out.join("rounds.csv"), &d, 0)?;
+        let high_at_top = rounds.first().map(|r| r.high_at == "top").unwrap_or(true);
+        let title = format!(
+            "{d}, dyad 0, round 1: top view (high spot at the {})",
+            if high_at_top { "top" } else { "bottom" }
+        );
+        figures::top_view(
+            &top_view_of(&traj, 1, high_at_top, title)?,
+            &opts.out.join("topview.svg"),
+        )?;
+    }
+    Ok(summary)
+}
+
+/// The ablation study: `ablation.toml`, with `ablation.svg` (figure b).
+pub fn ablate(
+    experiments: &Path,
+    opts: &StudyOptions,
+    registry: &Registry,
+) -> Result<Summary, StudyError> {
+    let exp = load(&experiments.join("ablation.toml"), opts, &[])?;
+    let summary = crl::run_experiment(&exp, registry, &opts.run_options(&opts.out))?;
+    figures::ablation_figure(&summary, &opts.out.join("ablation.svg"))?;
+    Ok(summary)
+}
+
+/// One `--set KEY=V1,V2,...` axis of a parameter grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridAxis {
+    /// Dotted key.
+    pub key: String,
+    /// Values as written.
+    pub values: Vec<String>,
+}
+
+/// Parse grid axes. Values are split on commas outside brackets, so `a=[1,2],[3,4]` has two.
+pub fn parse_grid(args: &[String]) -> Result<Vec<GridAxis>, StudyError> {
+    args.iter()
+        .map(|a| {
+            let (k, v) = a
+                .split_once('=')
+                .ok_or_else(|| StudyError::Other(format!("--set {a}: expected KEY=V1,V2,...")))?;
+            let mut values = Vec::new();
+            let (mut depth, mut cur) = (0i32, String::new());
+            for ch in v.chars() {
+                match ch {
+                    '[' | '{' => depth += 1,
+                    ']' | '}' => depth -= 1,
+                    _ => {}
+                }
+                if ch == ',' && depth == 0 {
+                    values.push(std::mem::take(&mut cur));
+                } else {
+                    cur.push(ch);
+                }
+            }
+            values.push(cur);
+            if k.trim().is_empty() || values.iter().any(|x| x.trim().is_empty()) {
+                return Err(StudyError::Other(format!(
+                    "--set {a}: expected KEY=V1,V2,... with no empty value"
+                )));
+            }
+            Ok(GridAxis {
+                key: k.trim().to_string(),
+                values: values.into_iter().map(|x| x.trim().to_string()).collect(),
+            })
+        })
+        .collect()
+}
+
+/// Every point of the grid (the cartesian product of its axes), as lists of `KEY=VALUE`.
+pub fn grid_points(axes: &[GridAxis]) -> Vec<Vec<String>> {
+    let mut points = vec![Vec::new()];
+    for a in axes {
+        let mut next = Vec::new();
+        for p in &points {
+            for v in &a.values {
+                let mut q = p.clone();
+                q.push(format!("{}={}", a.key, v));
+                next.push(q);
+            }
+        }
+        points = next;
+    }
+    points
+}
+
+/// The payoff sweep: `sweep.toml`, or with `grid` the 4-1 condition at every point of a
+/// parameter grid instead of the payoff ratios. Writes the run's outputs,
+/// `reliance_by_round.csv` (the learning curve per condition), `grid.csv` (grid only) and
+/// `sweep.svg` (figure c).
+pub fn sweep(
+    experiments: &Path,
+    opts: &StudyOptions,
+    grid: &[String],
+    registry: &Registry,
+) -> Result<Summary, StudyError> {
+    let file = experiments.join("sweep.toml");
+    let axes = parse_grid(grid)?;
+    let (summary, points, log2, x_desc, title) = if axes.is_empty() {
+        let exp = load(&file, opts, &[])?;
+        let summary = crl::run_experiment(&exp, registry, &opts.run_options(&opts.out))?;
+        let points: Vec<SweepPoint> = summary
+            .conditions
+            .iter()
+            .map(|c| SweepPoint {
+                label: format!("{}-{}", c.payoff.high, c.payoff.low),
+                x: c.payoff.high / c.payoff.low,
+                summary: c.clone(),
+            })
+            .collect();
+        (
+            summary,
+            points,
+            true,
+            "payoff ratio high:low (log-2 scale)".to_string(),
+            format!(
+                "Payoff sweep, dynamic CRL, mean ± SE — seed {}",
+                exp.experiment.seed
+            ),
+        )
+    } else {
+        let base = load(&file, opts, &[])?;
+        let template = base
+            .conditions
+            .iter()
+            .find(|c| c.payoff.high == 4.0 && c.payoff.low == 1.0)
+            .or(base.conditions.first())
+            .cloned()
+            .ok_or_else(|| StudyError::Other(format!("{}: no condition", file.display())))?;
+        let mut jobs = Vec::new();
+        let mut labels = Vec::new();
+        for (k, point) in grid_points(&axes).iter().enumerate() {
+            let exp = load(&file, opts, point)?;
+            let mut cond = exp
+                .conditions
+                .iter()
+                .find(|c| c.name == template.name)
+                .cloned()
+                .unwrap_or(template.clone());
+            cond.name = format!("grid-{:02}", k + 1);
+            labels.push(point.join(" "));
+            jobs.push(Job { exp, cond });
+        }
+        let summary = run_jobs(
+            &base.experiment.name,
+            base.experiment.seed,
+            &jobs,
+            None,
+            registry,
+            &opts.run_options(&opts.out),
+        )?;
+        let mut g = String::from("condition,settings\n");
+        for (j, l) in jobs.iter().zip(&labels) {
+            g += &format!("{},\"{}\"\n", j.cond.name, l.replace('"', "\"\""));
+        }
+        crl::run::write_all(&opts.out.join("grid.csv"), g.as_bytes())
+            .map_err(|e| StudyError::Other(e.to_string()))?;
+        let points: Vec<SweepPoint> = summary
+            .conditions
+            .iter()
+            .zip(&labels)
+            .enumerate()
+            .map(|(i, (c, l))| SweepPoint {
+                label: l.clone(),
+                x: i as f64,
+                summary: c.clone(),
+            })
+            .collect();
+        let keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+        (
+            summary,
+            points,
+            false,
+            format!("grid point ({})", keys.join(", ")),
+            format!(
+                "Parameter sweep at {}-{}, dynamic CRL, mean ± SE — seed {}",
+                template.payoff.high, template.payoff.low, base.experiment.seed
+            ),
+        )
+    };
+    write_learning_curve(&opts.out)?;
+    figures::sweep_figure(&points, log2, &x_desc, &title, &opts.out.join("sweep.svg"))?;
+    Ok(summary)
+}
+
+/// The conventions study: the paper experiment with the chosen dyads of `condition` recorded;
+/// `conventions.svg` (figure d) and a top view of each chosen dyad's first round.
+pub fn conventions(
+    experiments: &Path,
+    opts: &StudyOptions,
+    condition: &str,
+    dyads: &[u32],
+    registry: &Registry,
+) -> Result<Summary, StudyError> {
+    let exp = load(&experiments.join("paper.toml"), opts, &[])?;
+    let cond = exp
+        .conditions
+        .iter()
+        .find(|c| c.name == condition)
+        .cloned()
+        .ok_or_else(|| {
+            StudyError::Other(format!(
+                "--condition {condition}: not a condition of paper.toml ({})",
+                exp.conditions
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+    if let Some(d) = dyads.iter().find(|&&d| d >= cond.dyads) {
+        return Err(StudyError::Other(format!(
+            "--dyad {d}: {condition} has dyads 0..{}",
+            cond.dyads
+        )));
+    }
+    let mut ro = opts.run_options(&opts.out);
+    ro.record = dyads.iter().map(|&d| (condition.to_string(), d)).collect();
+    let summary = crl::run_experiment(&exp, registry, &ro)?;
+    let job = jobs_of(&exp)
+        .into_iter()
+        .find(|j| j.cond.name == condition)
+        .expect("found above");
+    let mut rows = Vec::new();
+    for &d in dyads {
+        let rec = simulate_one(&job, registry, d, &mut ()).map_err(StudyError::Other)?;
+        let outcomes: Vec<Code> = rec
+            .rounds
+            .iter()
+            .map(|r| Code::of_player(r.high_winner))
+            .collect();
+        let direction: Vec<Code> = rec
+            .rounds
+            .iter()
+            .map(|r| Code::of_player(r.top_taker))
+            .collect();
+        let st = DyadStability::new(&outcomes, &direction);
+        rows.push(ConventionRow {
+            title: format!(
+                "{condition}, dyad {d}: stability {:.3} bits ({} encoding)",
+                st.mean(),
+                st.encoding.as_str()
+            ),
+            outcomes,
+            surprisal: st.values,
+        });
+    }
+    figures::conventions_figure(
+        &rows,
+        &format!(
+            "Conventions: who got the high payoff, round by round — seed {}",
+            exp.experiment.seed
+        ),
+        &opts.out.join("conventions.svg"),
+    )?;
+    Ok(summary)
+}
+
+/// A row of `rounds.csv` as the studies read it back.
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct RoundCsv {
+    /// Condition.
+    pub condition: String,
+    /// Dyad.
+    pub dyad: u32,
+    /// Round.
+    pub round: u32,
+    /// `top` or `bottom`.
+    pub high_at: String,
+    /// Player 1's action.
+    pub action_1: String,
+    /// Player 2's action.
+    pub action_2: String,
+    /// Outcome code.
+    pub outcome: String,
+}
+
+fn csv_err(path: &Path) -> impl Fn(csv::Error) -> StudyError + '_ {
+    move |e| StudyError::Other(format!("{}: {e}", path.display()))
+}
+
+/// The rounds of one dyad from `rounds.csv`.
+pub fn read_rounds(path: &Path, condition: &str, dyad: u32) -> Result<Vec<RoundCsv>, StudyError> {
+    let mut r = csv::Reader::from_path(path).map_err(csv_err(path))?;
+    let mut out = Vec::new();
+    for row in r.deserialize::<RoundCsv>() {
+        let row = row.map_err(csv_err(path))?;
+        if row.condition == condition && row.dyad == dyad {
+            out.push(row);
+        }
+    }
+    Ok(out)
+}
+
+/// `reliance_by_round.csv`: per condition and round, the fraction of agents whose action was
+/// go-high or go-low (mean ± SE over agents, population SE), from `rounds.csv`.
+pub fn write_learning_curve(out: &Path) -> Result<(), StudyError> {
+    let path = out.join("rounds.csv");
+    let mut r = csv::Reader::from_path(&path).map_err(csv_err(&path))?;
+    // (condition, round) -> values, in first-seen condition order.
+    let mut order: Vec<String> = Vec::new();
+    let mut acc: std::collections::BTreeMap<(usize, u32), Vec<f64>> = Default::default();
+    for row in r.deserialize::<RoundCsv>() {
+        let row = row.map_err(csv_err(&path))?;
+        let ci = match order.iter().position(|c| *c == row.condition) {
+            Some(i) => i,
+            None => {
+                order.push(row.condition.clone());
+                order.len() - 1
+            }
+        };
+        let v = acc.entry((ci, row.round)).or_default();
+        for a in [&row.action_1, &row.action_2] {
+            v.push(if a == "go-high" || a == "go-low" {
+                1.0
+            } else {
+                0.0
+            });
+        }
+    }
+    let mut s = String::from("condition,round,reliance_mean,reliance_se,agents\n");
+    for ((ci, round), v) in &acc {
+        let m = MeanSe::of(v);
+        s += &format!("{},{round},{},{},{}\n", order[*ci], m.mean, m.se, m.n);
+    }
+    crl::run::write_all(&out.join("reliance_by_round.csv"), s.as_bytes())
+        .map_err(|e| StudyError::Other(e.to_string()))
+}
+
+/// Read one round of a trajectory file into a [`TopView`].
+pub fn top_view_of(
+    path: &Path,
+    round: u32,
+    high_at_top: bool,
+    title: String,
+) -> Result<TopView, StudyError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| StudyError::Other(format!("{}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let get = |k: &str| -> Vec<f64> {
+        header
+            .split_whitespace()
+            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
+            .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+            .unwrap_or_default()
+    };
+    let (top, bottom) = (get("top"), get("bottom"));
+    let scalar = |k: &str| get(k).first().copied().unwrap_or(f64::NAN);
+    let mut paths = [Vec::new(), Vec::new()];
+    for line in lines.skip(1) {
+        let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+        if f.len() == 10 && f[0] as u32 == round {
+            paths[0].push((f[2], f[3]));
+            paths[1].push((f[6], f[7]));
+        }
+    }
+    if top.len() != 2 || bottom.len() != 2 || paths[0].is_empty() {
+        return Err(StudyError::Other(format!(
+            "{}: no round {round} or no arena header",
+            path.display()
+        )));
+    }
+    let _ = TrajectoryRecorder::default();
+    Ok(TopView {
+        title,
+        top: (top[0], top[1]),
+        bottom: (bottom[0], bottom[1]),
+        high_at_top,
+        reach_radius: scalar("reach_radius"),
+        tie_radius: scalar("tie_radius"),
+        body_radius: scalar("body_radius"),
+        paths,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_parse_and_multiply() {
+        let axes = parse_grid(&[
+            "body.dt=0.002,0.001".into(),
+            "arena.top=[0,5.2],[0,6]".into(),
+        ])
+        .unwrap();
+        assert_eq!(axes[1].values, ["[0,5.2]", "[0,6]"]);
+        let pts = grid_points(&axes);
+        assert_eq!(pts.len(), 4);
+        assert_eq!(pts[1], ["body.dt=0.002", "arena.top=[0,6]"]);
+        assert!(parse_grid(&["body.dt".into()]).is_err());
+        assert!(parse_grid(&["body.dt=1,,2".into()]).is_err());
+    }
+}

@@ -1,0 +1,198 @@
+//! Every study end to end on a few dyads: outputs, figures, the learning curve, the grid.
+
+use std::path::{Path, PathBuf};
+
+use crl::Registry;
+use crl_studies::StudyOptions;
+
+fn experiments() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
+}
+
+fn opts(name: &str) -> StudyOptions {
+    let out = std::env::temp_dir().join(format!("crl-studies-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut o = StudyOptions::new(out);
+    o.dyads = Some(3);
+    o
+}
+
+fn svg(path: &Path, must: &[&str]) {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(s.starts_with("<svg"), "{}", path.display());
+    for m in must {
+        assert!(s.contains(m), "{}: `{m}` missing", path.display());
+    }
+}
+
+#[test]
+fn paper_study_writes_results_and_figures() {
+    let o = opts("paper");
+    let s = crl_studies::paper(&experiments(), &o, &Registry::builtin()).unwrap();
+    assert_eq!(
+        s.conditions.len(),
+        8,
+        "four model and four human conditions"
+    );
+    svg(
+        &o.out.join("paper.svg"),
+        &[
+            "efficiency, high stakes (4-1)",
+            "human dynamic",
+            "stability: surprisal (bits",
+        ],
+    );
+    svg(
+        &o.out.join("topview.svg"),
+        &["HIGH spot", "player 1 trajectory", "x (arena units)"],
+    );
+    assert!(o.out.join("trajectories/high-dynamic-dyad0.csv").exists());
+    let _ = std::fs::remove_dir_all(&o.out);
+}
+
+#[test]
+fn ablation_compares_each_ablation_with_crl() {
+    let o = opts("ablate");
+    let s = crl_studies::ablate(&experiments(), &o, &Registry::builtin()).unwrap();
+    let mw: Vec<_> = s
+        .tests
+        .iter()
+        .filter(|t| t.test == "mann-whitney")
+        .map(|t| {
+            (
+                t.groups[0].as_str(),
+                t.groups[1].as_str(),
+                t.metric.as_str(),
+            )
+        })
+        .collect();
+    for ab in [
+        "high-reactive-only",
+        "high-adaptive-only",
+        "low-reactive-only",
+        "low-adaptive-only",
+    ] {
+        for m in ["efficiency", "fairness", "stability", "adaptive_reliance"] {
+            let base = if ab.starts_with("high") {
+                "high-crl"
+            } else {
+                "low-crl"
+            };
+            assert!(mw.contains(&(ab, base, m)), "{ab} vs {base} {m} missing");
+        }
+    }
+    let r = s
+        .conditions
+        .iter()
+        .find(|c| c.name == "high-reactive-only")
+        .unwrap();
+    assert_eq!(r.adaptive_reliance.mean, 0.0);
+    svg(
+        &o.out.join("ablation.svg"),
+        &[
+            "reactive-only (adaptive layer off)",
+            "adaptive reliance, high stakes (4-1)",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&o.out);
+}
+
+#[test]
+fn payoff_sweep_and_parameter_grid() {
+    let o = opts("sweep");
+    let s = crl_studies::sweep(&experiments(), &o, &[], &Registry::builtin()).unwrap();
+    let names: Vec<&str> = s.conditions.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "sweep-1-1",
+            "sweep-2-1",
+            "sweep-4-1",
+            "sweep-8-1",
+            "sweep-16-1",
+            "sweep-32-1"
+        ]
+    );
+    let curve = std::fs::read_to_string(o.out.join("reliance_by_round.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 1 + 6 * 50);
+    // Round 1 of the first ratio: 3 dyads x 2 agents.
+    assert!(
+        curve.lines().nth(1).unwrap().starts_with("sweep-1-1,1,")
+            && curve.lines().nth(1).unwrap().ends_with(",6")
+    );
+    svg(
+        &o.out.join("sweep.svg"),
+        &[
+            "payoff ratio high:low (log-2 scale)",
+            "32-1",
+            "2/3: a fresh learner",
+        ],
+    );
+    let g = opts("grid");
+    let s = crl_studies::sweep(
+        &experiments(),
+        &g,
+        &["reactive.avoid.k=2,4".into(), "body.dt=0.002,0.001".into()],
+        &Registry::builtin(),
+    )
+    .unwrap();
+    assert_eq!(s.conditions.len(), 4);
+    let grid = std::fs::read_to_string(g.out.join("grid.csv")).unwrap();
+    assert!(
+        grid.contains("grid-04,\"reactive.avoid.k=4 body.dt=0.001\""),
+        "{grid}"
+    );
+    svg(
+        &g.out.join("sweep.svg"),
+        &["reactive.avoid.k=2 body.dt=0.002"],
+    );
+    let bad = crl_studies::sweep(
+        &experiments(),
+        &opts("bad"),
+        &["reactive.avoid.kk=1,2".into()],
+        &Registry::builtin(),
+    );
+    let e = bad.expect_err("an unknown key must be refused").to_string();
+    assert!(e.contains("kk") && e.contains("allowed"), "{e}");
+    for d in [o.out, g.out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn conventions_of_chosen_dyads() {
+    let o = opts("conventions");
+    crl_studies::conventions(
+        &experiments(),
+        &o,
+        "high-dynamic",
+        &[0, 2],
+        &Registry::builtin(),
+    )
+    .unwrap();
+    svg(
+        &o.out.join("conventions.svg"),
+        &[
+            "high-dynamic, dyad 0",
+            "high-dynamic, dyad 2",
+            "surprisal (bits)",
+            "tie",
+        ],
+    );
+    assert!(o.out.join("trajectories/high-dynamic-dyad2.csv").exists());
+    assert!(
+        !o.out.join("trajectories/high-dynamic-dyad1.csv").exists(),
+        "only chosen dyads are recorded"
+    );
+    let e = crl_studies::conventions(
+        &experiments(),
+        &opts("c2"),
+        "high-dynamic",
+        &[7],
+        &Registry::builtin(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("--dyad 7"), "{e}");
+    let _ = std::fs::remove_dir_all(&o.out);
+}
