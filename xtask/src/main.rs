@@ -38,6 +38,18 @@ enum Task {
         #[arg(long = "dyad", id = "dyad")]
         chosen: Vec<u32>,
     },
+    /// The benchmark: step and round speed, paper study wall time, speed-up, scaling over dyads.
+    Bench {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Dyad counts of the scaling series (comma-separated).
+        #[arg(long, default_value = "1000,10000,100000", value_delimiter = ',')]
+        scaling: Vec<u64>,
+        /// Threads for the parallel figures (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
 }
 
 #[derive(Args)]
@@ -104,8 +116,109 @@ fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
     o
 }
 
+fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
+    use crl_studies::bench::*;
+    let root = root();
+    // Build the binary the scaling series runs, outside the timings.
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let st = std::process::Command::new(cargo)
+        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
+        .current_dir(&root)
+        .status()
+        .map_err(|e| e.to_string())?;
+    if !st.success() {
+        return Err("cargo build -p crl failed".into());
+    }
+    let crl_bin = root.join("target/release/crl");
+    let registry = crl::Registry::builtin();
+    let paper = root.join("experiments/paper.toml");
+    let exp = crl::Experiment::load(&paper, &[]).map_err(|e| e.to_string())?;
+    let min = std::time::Duration::from_secs(2);
+    let (agent_steps_per_sec, dynamic_rounds_per_sec) =
+        condition_speed(&exp, "high-dynamic", &registry, min).map_err(|e| e.to_string())?;
+    let (_, ballistic_rounds_per_sec) =
+        condition_speed(&exp, "high-ballistic", &registry, min).map_err(|e| e.to_string())?;
+    let n = if threads == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        threads
+    };
+    let paper_study_seconds = paper_seconds(&paper, &registry, n, 5).map_err(|e| e.to_string())?;
+    let one = paper_seconds(&paper, &registry, 1, 5).map_err(|e| e.to_string())?;
+    let mut points = Vec::new();
+    for &d in scaling {
+        if !json {
+            eprintln!("scaling: {d} dyads ...");
+        }
+        points.push(
+            scaling_point(&crl_bin, &root.join("experiments/scaling.toml"), d, n)
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    let r = BenchReport {
+        agent_steps_per_sec,
+        dynamic_rounds_per_sec,
+        ballistic_rounds_per_sec,
+        paper_study_seconds,
+        paper_study_seconds_one_thread: one,
+        speedup: one / paper_study_seconds,
+        threads: n,
+        scaling: points,
+    };
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!(
+            "dynamic agent-steps/s, one thread : {:.3e}",
+            r.agent_steps_per_sec
+        );
+        println!(
+            "dynamic rounds/s, one thread      : {:.0}",
+            r.dynamic_rounds_per_sec
+        );
+        println!(
+            "ballistic rounds/s, one thread    : {:.0}",
+            r.ballistic_rounds_per_sec
+        );
+        println!(
+            "paper study, {} threads            : {:.3} s",
+            r.threads, r.paper_study_seconds
+        );
+        println!(
+            "paper study, 1 thread             : {:.3} s (speed-up {:.2})",
+            one, r.speedup
+        );
+        for p in &r.scaling {
+            println!(
+                "{:>8} dyads: {:>8.2} s, peak RSS {:>6.1} MB",
+                p.dyads, p.seconds, p.peak_rss_mb
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Task::Bench {
+        json,
+        scaling,
+        threads,
+    } = &cli.task
+    {
+        return match bench(*json, scaling, *threads) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     let registry = crl::Registry::builtin();
     let experiments = root().join("experiments");
     let result = match &cli.task {
@@ -139,6 +252,9 @@ fn main() -> ExitCode {
             crl_studies::conventions(&experiments, &o, condition, &d, &registry)
                 .map(|s| (s, o.out, "conventions.svg"))
         }
+        Task::Bench { .. } => Err(crl_studies::StudyError::Other(
+            "bench runs before this".into(),
+        )),
     };
     match result {
         Ok((summary, out, figures)) => {

@@ -92,7 +92,7 @@ pub fn step_drive(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64) 
         pose.position += pose.heading * (v * dt);
         return;
     }
-    let (s, c) = (0.5 * omega * dt).sin_cos();
+    let (s, c) = small_sin_cos(0.5 * omega * dt);
     let rot = DVec2::new(c, s);
     let mid = rot.rotate(pose.heading);
     pose.position += mid * (v * dt);
@@ -155,7 +155,7 @@ impl Default for SensorParams {
 /// `s = max(0, 1 - d / R) * (1 - |phi| / pi)`. `phi` must lie in `[-pi, pi]`.
 #[inline]
 pub fn activation(d: f64, phi: f64, range: f64) -> f64 {
-    let prox = 1.0 - d / range;
+    let prox = 1.0 - d * range.recip();
     if prox <= 0.0 {
         return 0.0;
     }
@@ -175,6 +175,74 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// `atan2(y, x)` to within 1e-8 rad, without a libm call.
+///
+/// Range reduction to `[0, 1]` and an odd least-squares polynomial of degree 17 fitted on
+/// Chebyshev nodes (maximum error 6.3e-9 rad on `[0, 1]`), evaluated by Estrin's scheme to keep
+/// the dependency chain short. A sensor's activation depends on the angle through `|phi| / pi`,
+/// so the error is below 3e-9 in activation units, six orders of magnitude under the sensor
+/// noise. Profiling put libm's `atan2` at a fifth of a step (`docs/performance.md`).
+#[inline]
+pub fn fast_atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    const C: [f64; 9] = [
+        0.9999999055457105,
+        -0.333326578525958,
+        0.19986537489138684,
+        -0.1416433337508705,
+        0.10507319786920057,
+        -0.07247950662104494,
+        0.03989956003880088,
+        -0.014458697067324444,
+        0.002468246624679835,
+    ];
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den, swap) = if ay > ax {
+        (ax, ay, true)
+    } else {
+        (ay, ax, false)
+    };
+    if den == 0.0 {
+        return if x.is_sign_negative() {
+            PI.copysign(y)
+        } else {
+            0.0f64.copysign(y)
+        };
+    }
+    let t = num / den;
+    let z = t * t;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    // Estrin: P(z) = (c0 + c1 z) + z^2 (c2 + c3 z) + z^4 ((c4 + c5 z) + z^2 (c6 + c7 z)) + z^8 c8
+    let p01 = C[0] + C[1] * z;
+    let p23 = C[2] + C[3] * z;
+    let p45 = C[4] + C[5] * z;
+    let p67 = C[6] + C[7] * z;
+    let p = (p01 + z2 * p23) + z4 * ((p45 + z2 * p67) + z4 * C[8]);
+    let mut a = p * t;
+    if swap {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y.is_sign_negative() { -a } else { a }
+}
+
+/// `(sin a, cos a)`, by its Taylor series for the small angles of one time step (|a| < 0.25:
+/// truncation error below 1e-13), by libm otherwise.
+#[inline]
+pub fn small_sin_cos(a: f64) -> (f64, f64) {
+    if a.abs() >= 0.25 {
+        return a.sin_cos();
+    }
+    let a2 = a * a;
+    let s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+    let c = 1.0
+        - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))));
+    (s, c)
+}
+
 /// Noiseless reading of a left/right pair at half-angle `alpha` for an emitter at `emitter`.
 ///
 /// The emitter's bearing relative to the heading (positive = to the left) is computed once; the
@@ -188,7 +256,7 @@ pub fn sense_pair(pose: &Pose, emitter: DVec2, alpha: f64, range: f64) -> Sensor
         return SensorPair::default();
     }
     let h = pose.heading;
-    let bearing = h.perp_dot(w).atan2(h.dot(w));
+    let bearing = fast_atan2(h.perp_dot(w), h.dot(w));
     SensorPair {
         left: activation(d, wrap_angle(bearing - alpha), range),
         right: activation(d, wrap_angle(bearing + alpha), range),
@@ -257,6 +325,45 @@ mod tests {
 
     fn close(a: f64, b: f64) {
         assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn fast_atan2_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            for j in 0..50 {
+                let a = i as f64 / 2000.0 * std::f64::consts::TAU - PI;
+                let r = 0.01 + j as f64;
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+            }
+        }
+        assert!(worst < 1e-8, "{worst}");
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (-0.0, -1.0),
+        ] {
+            assert!(
+                (fast_atan2(y, x) - f64::atan2(y, x)).abs() < 1e-12,
+                "{y} {x}"
+            );
+        }
+    }
+
+    #[test]
+    fn small_sin_cos_matches_libm() {
+        for i in -1000..=1000 {
+            let a = i as f64 * 0.0005;
+            let (s, c) = small_sin_cos(a);
+            assert!(
+                (s - a.sin()).abs() < 1e-13 && (c - a.cos()).abs() < 1e-13,
+                "{a}"
+            );
+        }
     }
 
     #[test]

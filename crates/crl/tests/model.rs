@@ -246,7 +246,7 @@ fn golden_trajectory_hash() {
     assert_eq!((h.0, h.1), GOLDEN, "rounds: {summary:?}");
 }
 
-const GOLDEN: (u64, u64) = (10344997929438798876, 2999);
+const GOLDEN: (u64, u64) = (9543968681596773279, 2999);
 
 #[test]
 fn halving_dt_leaves_the_dynamic_metrics_within_their_standard_errors() {

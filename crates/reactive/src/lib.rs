@@ -101,10 +101,56 @@ impl BehaviourParams {
     fn g(&self, c: f64, s: f64) -> f64 {
         match self.transfer {
             Transfer::Linear => c * s,
-            Transfer::Exp => c * (self.k * s).exp(),
+            Transfer::Exp => c * fast_exp(self.k * s),
         }
     }
 }
+
+/// `e^x` to within 1e-14 relative error on `|x| < 700`, without a libm call (libm's `exp` was a
+/// fifth of a step in the profile). `x = n ln 2 + r` with `|r| <= ln 2 / 2` (ln 2 split in two
+/// parts so the reduction is exact), `e^r` by its Taylor series to degree 11 evaluated by
+/// Estrin's scheme, scaled by `2^n` through the exponent bits. Outside `|x| < 700`, and for NaN,
+/// it defers to `f64::exp`.
+#[inline]
+pub fn fast_exp(x: f64) -> f64 {
+    if !(x.abs() < 700.0) {
+        return x.exp();
+    }
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // Round to nearest by the 1.5 * 2^52 trick: exact for |x log2 e| < 2^51.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let n = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let c = |k: usize| INV_FACT[k];
+    let p01 = c(0) + c(1) * r;
+    let p23 = c(2) + c(3) * r;
+    let p45 = c(4) + c(5) * r;
+    let p67 = c(6) + c(7) * r;
+    let p89 = c(8) + c(9) * r;
+    let pab = c(10) + c(11) * r;
+    let p = (p01 + r2 * p23) + r4 * (p45 + r2 * p67) + r8 * (p89 + r2 * pab);
+    p * f64::from_bits(((n as i64 + 1023) as u64) << 52)
+}
+
+/// `1 / k!` for `k = 0..=11`.
+const INV_FACT: [f64; 12] = [
+    1.0,
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+];
 
 /// All parameters of the Braitenberg reactive layer.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -273,6 +319,18 @@ mod tests {
 
     fn close(a: f64, b: f64) {
         assert!((a - b).abs() < 1e-12, "{a} != {b}");
+    }
+
+    #[test]
+    fn fast_exp_matches_libm() {
+        for i in -20000..=20000 {
+            let x = i as f64 * 0.001;
+            let (a, b) = (fast_exp(x), x.exp());
+            assert!(((a - b) / b).abs() < 1e-14, "{x}: {a} vs {b}");
+        }
+        assert_eq!(fast_exp(800.0), f64::INFINITY);
+        assert_eq!(fast_exp(-800.0), 0.0);
+        assert!(fast_exp(f64::NAN).is_nan());
     }
 
     #[test]

@@ -16,6 +16,7 @@ use crl::summary::Summary;
 use crl::{Experiment, Registry};
 use crl_metrics::{Code, DyadStability, MeanSe};
 
+pub mod bench;
 pub mod figures;
 
 use figures::{ConventionRow, SweepPoint, TopView};
