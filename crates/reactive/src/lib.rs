@@ -113,7 +113,7 @@ impl BehaviourParams {
 /// it defers to `f64::exp`.
 #[inline]
 pub fn fast_exp(x: f64) -> f64 {
-    if !(x.abs() < 700.0) {
+    if x.is_nan() || x.abs() >= 700.0 {
         return x.exp();
     }
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
