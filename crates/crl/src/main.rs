@@ -44,6 +44,34 @@ enum Command {
         /// No progress bar (it is also hidden when stderr is not a terminal).
         #[arg(long)]
         quiet: bool,
+        /// Finish an interrupted run in --out from its checkpoint (same command otherwise).
+        #[arg(long)]
+        resume: bool,
+        /// Run only the I-th of N disjoint slices of every condition's dyads (merge with `crl merge`).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Dyads per batch: rows are written and a checkpoint taken after every batch.
+        #[arg(long, default_value_t = 1024)]
+        batch: usize,
+        /// Record the trajectories of dyad K of condition C (C:K, repeatable) into trajectories/.
+        #[arg(long, value_name = "CONDITION:DYAD")]
+        record: Vec<String>,
+    },
+    /// Merge shard directories into one, byte-identical to a single run.
+    Merge {
+        /// Output directory.
+        out: PathBuf,
+        /// The shard directories (all N of them, any order).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Overwrite existing results in OUT.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Re-check the SHA-256 of every output of a results directory against its manifest.
+    Verify {
+        /// The results directory.
+        dir: PathBuf,
     },
     /// Score the human data of Hawkins & Goldstone (2016) with the model's metrics.
     Humans {
@@ -78,9 +106,14 @@ fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
+    // No panic reaches a user as a backtrace: an internal error is one line and exit code 2.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("error: internal error (a bug in crl; please report it): {info}");
+    }));
     let cli = Cli::parse();
-    match run(cli) {
+    match std::panic::catch_unwind(|| run(cli)).unwrap_or_else(|_| Err(String::new())) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is_empty() => ExitCode::from(2),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
@@ -99,6 +132,10 @@ fn run(cli: Cli) -> Result<(), String> {
             set,
             force,
             quiet,
+            resume,
+            shard,
+            record,
+            batch,
         } => {
             let mut exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             if let Some(s) = seed {
@@ -115,6 +152,29 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut opts = RunOptions::new(out.clone());
             opts.threads = threads;
             opts.force = force;
+            opts.resume = resume;
+            if batch == 0 {
+                return Err("--batch 0: at least 1 dyad per batch".into());
+            }
+            opts.batch = batch;
+            if let Some(sh) = shard {
+                opts.shard = crl::results::Shard::parse(&sh)?;
+            }
+            for r in record {
+                let (c, k) = r
+                    .rsplit_once(':')
+                    .and_then(|(c, k)| Some((c.to_string(), k.parse::<u32>().ok()?)))
+                    .ok_or_else(|| {
+                        format!("--record {r}: expected CONDITION:DYAD, for example high-dynamic:0")
+                    })?;
+                let cond = exp.conditions.iter().find(|x| x.name == c).ok_or_else(|| {
+                    format!("--record {r}: no condition `{c}` in {}", config.display())
+                })?;
+                if k >= cond.dyads {
+                    return Err(format!("--record {r}: `{c}` has dyads 0..{}", cond.dyads));
+                }
+                opts.record.push((c, k));
+            }
             if !quiet {
                 let bar = indicatif::ProgressBar::new(0);
                 bar.set_style(
@@ -171,6 +231,22 @@ fn run(cli: Cli) -> Result<(), String> {
                 .map_err(|e| format!("{}: {e}", out.display()))?;
             print!("{}", summary.table());
             println!("results in {}", out.display());
+            Ok(())
+        }
+        Command::Merge { out, shards, force } => {
+            let summary = crl::results::merge(&out, &shards, force).map_err(|e| e.to_string())?;
+            print!("{}", summary.table());
+            println!("merged {} shards into {}", shards.len(), out.display());
+            Ok(())
+        }
+        Command::Verify { dir } => {
+            let files = crl::results::verify(&dir).map_err(|e| e.to_string())?;
+            println!(
+                "{}: ok ({} files match the manifest: {})",
+                dir.display(),
+                files.len(),
+                files.join(", ")
+            );
             Ok(())
         }
         Command::Check { config, set } => {

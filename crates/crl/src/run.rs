@@ -30,8 +30,13 @@ pub enum RunError {
         source: std::io::Error,
     },
     /// The output directory already holds results.
-    #[error("{0}: already holds results (summary.json); pass --force to overwrite")]
+    #[error(
+        "{0}: already holds results; pass --force to overwrite (or --resume to finish an interrupted run)"
+    )]
     Exists(PathBuf),
+    /// A run cannot be resumed.
+    #[error("cannot resume: {0}")]
+    Resume(String),
     /// A learner could not be built.
     #[error("condition `{condition}`: {message}")]
     Learner {
@@ -63,6 +68,10 @@ pub struct RunOptions {
     pub record: Vec<(String, u32)>,
     /// Called after every batch with (dyads done, dyads in all).
     pub progress: Option<std::sync::Arc<ProgressHook>>,
+    /// Carry on from the checkpoint of an interrupted run in `out`.
+    pub resume: bool,
+    /// The slice of every condition's dyads to run.
+    pub shard: crate::results::Shard,
 }
 
 impl RunOptions {
@@ -75,6 +84,8 @@ impl RunOptions {
             batch: 1024,
             record: Vec::new(),
             progress: None,
+            resume: false,
+            shard: crate::results::Shard::ALL,
         }
     }
 }
@@ -147,6 +158,29 @@ struct Writers {
     rounds: csv::Writer<BufWriter<File>>,
     dyads: csv::Writer<BufWriter<File>>,
     policies: csv::Writer<BufWriter<File>>,
+    /// Bytes of each file that are on disk and valid, after the last flush.
+    lengths: [u64; 3],
+}
+
+impl Writers {
+    /// Flush all three files to the OS and record their lengths.
+    fn flush(&mut self, out: &Path) -> Result<(), RunError> {
+        for (i, (name, wr)) in [
+            ("rounds.csv", &mut self.rounds),
+            ("dyads.csv", &mut self.dyads),
+            ("policies.csv", &mut self.policies),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let p = part(out, name);
+            wr.flush().map_err(io(&p))?;
+            let f = wr.get_ref().get_ref();
+            f.sync_data().map_err(io(&p))?;
+            self.lengths[i] = f.metadata().map_err(io(&p))?.len();
+        }
+        Ok(())
+    }
 }
 
 /// Result files of a run, in the order they are written.
@@ -215,6 +249,11 @@ pub fn run_experiment(
 
 /// Run a list of jobs into one results directory (see [`run_experiment`]). `humans` is the
 /// compact human table to compare with, if any.
+///
+/// The CSV files are written as `NAME.part`; after every batch of dyads they are flushed and
+/// `checkpoint.json` records their valid lengths and the next dyad, so `opts.resume` can carry on
+/// after any interruption. At the end the files are renamed, the summary is computed from them
+/// ([`crate::results::summarize`]) and `manifest.json` is written last.
 pub fn run_jobs(
     name: &str,
     seed: u64,
@@ -223,15 +262,56 @@ pub fn run_jobs(
     registry: &Registry,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
+    use crate::results::{CSV_FILES, Checkpoint, Manifest, config_hash, resolved_configs};
     let out = &opts.out;
-    if out.join("summary.json").exists() && !opts.force {
+    let start_unix = crate::results::now_unix();
+    let hash = config_hash(&resolved_configs(jobs));
+    let complete = Manifest::path(out).exists() || out.join("summary.json").exists();
+    let checkpoint = if opts.resume {
+        Checkpoint::read(out)?
+    } else {
+        None
+    };
+    if let Some(cp) = &checkpoint
+        && (cp.config_hash != hash || cp.seed != seed || cp.shard != opts.shard)
+    {
+        return Err(RunError::Resume(format!(
+            "{}: the interrupted run used another configuration, seed or shard; rerun without --resume (and with --force)",
+            out.display()
+        )));
+    }
+    if complete && !opts.force && !(opts.resume && checkpoint.is_none()) {
         return Err(RunError::Exists(out.clone()));
     }
+    if opts.resume && checkpoint.is_none() && complete {
+        // Nothing to resume: the run finished. Leave it as it is.
+        return crate::results::summarize(
+            name,
+            seed,
+            jobs,
+            &out.join("rounds.csv"),
+            &out.join("dyads.csv"),
+            humans,
+        );
+    }
     std::fs::create_dir_all(out).map_err(io(out))?;
-    for name in OUTPUT_FILES {
-        let p = out.join(name);
-        if p.exists() {
-            std::fs::remove_file(&p).map_err(io(&p))?;
+    if checkpoint.is_none() {
+        for name in OUTPUT_FILES
+            .iter()
+            .chain(["manifest.json", "checkpoint.json"].iter())
+        {
+            let p = out.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p).map_err(io(&p))?;
+            }
+        }
+    } else {
+        // A resumed run rewrites everything after the CSV files.
+        for name in ["report.md", "summary.json", "manifest.json"] {
+            let p = out.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p).map_err(io(&p))?;
+            }
         }
     }
     // Build one pair per condition up front so a bad learner name fails before any work.
@@ -241,71 +321,108 @@ pub fn run_jobs(
             message,
         })?;
     }
-    let human_data = match humans {
-        Some(t) => Some(crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?),
-        None => None,
-    };
+    if let Some(t) = humans {
+        crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
         .map_err(|e| RunError::Threads(e.to_string()))?;
-    let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>, RunError> {
-        let p = part(out, name);
-        let f = File::create(&p).map_err(io(&p))?;
-        Ok(csv::Writer::from_writer(BufWriter::with_capacity(
-            1 << 20,
-            f,
-        )))
+    let open = |i: usize| -> Result<csv::Writer<BufWriter<File>>, RunError> {
+        let p = part(out, CSV_FILES[i]);
+        let (f, header) = match &checkpoint {
+            Some(cp) => {
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&p)
+                    .map_err(io(&p))?;
+                f.set_len(cp.lengths[i]).map_err(io(&p))?;
+                let mut f = f;
+                std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(io(&p))?;
+                (f, cp.lengths[i] == 0)
+            }
+            None => (File::create(&p).map_err(io(&p))?, true),
+        };
+        Ok(csv::WriterBuilder::new()
+            .has_headers(header)
+            .from_writer(BufWriter::with_capacity(1 << 20, f)))
     };
     let mut w = Writers {
-        rounds: open("rounds.csv")?,
-        dyads: open("dyads.csv")?,
-        policies: open("policies.csv")?,
+        rounds: open(0)?,
+        dyads: open(1)?,
+        policies: open(2)?,
+        lengths: checkpoint.as_ref().map(|c| c.lengths).unwrap_or([0; 3]),
     };
-    let total: u64 = jobs.iter().map(|j| j.cond.dyads as u64).sum();
+    let total: u64 = jobs
+        .iter()
+        .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
+        .sum();
+    let (first_job, first_dyad) = checkpoint
+        .as_ref()
+        .map(|c| (c.job, c.next_dyad))
+        .unwrap_or((0, 0));
+    let done_before: u64 = jobs
+        .iter()
+        .take(first_job)
+        .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
+        .sum::<u64>()
+        + jobs
+            .get(first_job)
+            .map(|j| (first_dyad.saturating_sub(opts.shard.range(j.cond.dyads).start)) as u64)
+            .unwrap_or(0);
     let mut progress = Progress {
-        done: 0,
+        done: done_before,
         total,
         hook: opts.progress.as_deref(),
     };
-    let mut conditions = Vec::new();
-    let mut accs = Vec::new();
-    for j in jobs {
+    let cp = CheckpointCtx {
+        hash: hash.clone(),
+        seed,
+        shard: opts.shard,
+    };
+    for (ji, j) in jobs.iter().enumerate().skip(first_job) {
         let _span = tracing::info_span!("condition", name = %j.cond.name).entered();
-        let acc = run_condition(j, registry, &pool, opts, &mut w, &mut progress)?;
-        conditions.push(ConditionSummary::new(
-            &j.cond,
-            j.exp.learners_for(&j.cond),
-            acc.metrics(),
-            &acc,
-        ));
-        accs.push(acc);
+        let range = opts.shard.range(j.cond.dyads);
+        let start = if ji == first_job {
+            first_dyad.max(range.start)
+        } else {
+            range.start
+        };
+        run_condition(
+            j,
+            ji,
+            start..range.end,
+            registry,
+            &pool,
+            opts,
+            &mut w,
+            &mut progress,
+            &cp,
+        )?;
         tracing::info!(condition = %j.cond.name, "done");
     }
-    for (name, wr) in [
-        ("rounds.csv", &mut w.rounds),
-        ("dyads.csv", &mut w.dyads),
-        ("policies.csv", &mut w.policies),
-    ] {
-        let p = part(out, name);
-        wr.flush().map_err(io(&p))?;
-    }
+    w.flush(out)?;
     drop(w);
-    for name in ["rounds.csv", "dyads.csv", "policies.csv"] {
+    for name in CSV_FILES {
         let from = part(out, name);
         std::fs::rename(&from, out.join(name)).map_err(io(&from))?;
     }
-    let conds: Vec<ConditionSection> = jobs.iter().map(|j| j.cond.clone()).collect();
-    let mut summary = Summary::new(name, seed, conditions);
-    summary.add_model_tests(&conds, &accs);
-    if let Some(data) = human_data {
-        let (hsum, haccs) = crate::humans::summarise(&data);
-        summary.add_human_tests(&conds, &accs, &hsum, &haccs);
-        summary.conditions.extend(hsum);
-    }
-    crate::run::write_all(&out.join("report.md"), summary.report().as_bytes()).map_err(io(out))?;
-    summary.write(out).map_err(io(out))?;
-    Ok(summary)
+    crate::results::finish(
+        out,
+        name,
+        seed,
+        jobs,
+        humans,
+        opts.threads,
+        opts.shard,
+        start_unix,
+    )
+}
+
+struct CheckpointCtx {
+    hash: String,
+    seed: u64,
+    shard: crate::results::Shard,
 }
 
 /// A progress hook: called with (dyads done, dyads in all) after every batch.
@@ -326,23 +443,26 @@ impl Progress<'_> {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_condition(
     job: &Job,
+    job_index: usize,
+    dyads: std::ops::Range<u32>,
     registry: &Registry,
     pool: &rayon::ThreadPool,
     opts: &RunOptions,
     w: &mut Writers,
     progress: &mut Progress<'_>,
-) -> Result<ConditionAccumulator, RunError> {
+    cp: &CheckpointCtx,
+) -> Result<(), RunError> {
     let (exp, cond) = (&job.exp, &job.cond);
     let world = World::new(exp, cond);
-    let mut acc = ConditionAccumulator::default();
     let batch = opts.batch.max(1) as u32;
     let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
-    let mut start = 0u32;
-    while start < cond.dyads {
-        let end = cond.dyads.min(start.saturating_add(batch));
-        let dyads: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
+    let mut start = dyads.start;
+    while start < dyads.end {
+        let end = dyads.end.min(start.saturating_add(batch));
+        let results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
             (start..end)
                 .into_par_iter()
                 .map(|d| {
@@ -361,16 +481,26 @@ fn run_condition(
                 })
                 .collect()
         });
-        for (d, rec) in &dyads {
-            write_dyad(cond, d, &mut acc, w, &opts.out)?;
+        for (d, rec) in &results {
+            write_dyad(cond, d, w, &opts.out)?;
             if let Some(rec) = rec {
                 write_trajectory(&opts.out, cond, &world, d, rec)?;
             }
         }
+        w.flush(&opts.out)?;
+        crate::results::Checkpoint {
+            config_hash: cp.hash.clone(),
+            seed: cp.seed,
+            shard: cp.shard,
+            job: job_index,
+            next_dyad: end,
+            lengths: w.lengths,
+        }
+        .write(&opts.out)?;
         progress.advance((end - start) as u64);
         start = end;
     }
-    Ok(acc)
+    Ok(())
 }
 
 /// Where the recorded trajectory of a dyad is written.
@@ -423,7 +553,6 @@ fn write_trajectory(
 fn write_dyad(
     cond: &ConditionSection,
     d: &DyadRecord,
-    acc: &mut ConditionAccumulator,
     w: &mut Writers,
     out: &Path,
 ) -> Result<(), RunError> {
@@ -456,7 +585,6 @@ fn write_dyad(
             .map_err(csv_err("rounds.csv"))?;
     }
     let score = score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low);
-    acc.add(&score);
     let n = d.rounds.len();
     let adaptive = [0, 1].map(|p| {
         d.rounds
@@ -464,12 +592,8 @@ fn write_dyad(
             .filter(|r| r.actions[p].is_adaptive())
             .count()
     });
-    acc.add_reliance(adaptive[0], n);
-    acc.add_reliance(adaptive[1], n);
     let timeouts = d.rounds.iter().filter(|r| r.timeout).count();
     let replays: u32 = d.rounds.iter().map(|r| r.replays).sum();
-    acc.timeouts += timeouts as u64;
-    acc.replays += replays as u64;
     w.dyads
         .serialize(DyadRow {
             condition: &cond.name,
