@@ -68,6 +68,20 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Write a self-contained HTML replay of a recorded dyad (see `crl run --record`).
+    Replay {
+        /// The results directory.
+        results: PathBuf,
+        /// The condition.
+        #[arg(long)]
+        condition: String,
+        /// The dyad.
+        #[arg(long)]
+        dyad: u32,
+        /// The HTML file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Re-check the SHA-256 of every output of a results directory against its manifest.
     Verify {
         /// The results directory.
@@ -237,6 +251,16 @@ fn run(cli: Cli) -> Result<(), String> {
             let summary = crl::results::merge(&out, &shards, force).map_err(|e| e.to_string())?;
             print!("{}", summary.table());
             println!("merged {} shards into {}", shards.len(), out.display());
+            Ok(())
+        }
+        Command::Replay {
+            results,
+            condition,
+            dyad,
+            out,
+        } => {
+            crl::replay::write_replay(&results, &condition, dyad, &out)?;
+            println!("replay of {condition} dyad {dyad} in {}", out.display());
             Ok(())
         }
         Command::Verify { dir } => {
