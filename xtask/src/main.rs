@@ -75,6 +75,24 @@ struct Common {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Write SLURM scripts into DIR instead of running here (a job array of shards and a merge).
+    #[arg(long, value_name = "DIR")]
+    slurm: Option<PathBuf>,
+    /// SLURM: number of shards (array tasks).
+    #[arg(long, default_value_t = 4)]
+    shards: u32,
+    /// SLURM: partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// SLURM: time limit per task, HH:MM:SS.
+    #[arg(long, default_value = "01:00:00")]
+    time: String,
+    /// SLURM: CPUs per task.
+    #[arg(long, default_value_t = 1)]
+    cpus: u32,
+    /// SLURM: submit the scripts with sbatch and print the job ids.
+    #[arg(long, requires = "slurm")]
+    submit: bool,
 }
 
 fn root() -> PathBuf {
@@ -203,8 +221,95 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Write (and with --submit, submit) the SLURM scripts of a study.
+fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), String> {
+    let dir = c.slurm.clone().expect("called with --slurm");
+    if task == "sweep" && c.set.iter().any(|s| s.contains(',')) {
+        return Err(
+            "--slurm with a --set grid: run one grid point per study, or the payoff sweep".into(),
+        );
+    }
+    let root = std::fs::canonicalize(root()).map_err(|e| e.to_string())?;
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let st = std::process::Command::new(cargo)
+        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
+        .current_dir(&root)
+        .status()
+        .map_err(|e| e.to_string())?;
+    if !st.success() {
+        return Err("cargo build -p crl failed".into());
+    }
+    let mut args: Vec<String> = Vec::new();
+    if let Some(d) = c.dyads {
+        args.extend(["--dyads".into(), d.to_string()]);
+    }
+    if let Some(s) = c.seed {
+        args.extend(["--seed".into(), s.to_string()]);
+    }
+    for s in &c.set {
+        args.extend(["--set".into(), s.clone()]);
+    }
+    args.extend_from_slice(extra);
+    let opts = crl_studies::slurm::SlurmOptions {
+        dir,
+        shards: c.shards,
+        partition: c.partition.clone(),
+        time: c.time.clone(),
+        cpus: c.cpus,
+    };
+    let s = crl_studies::slurm::write_scripts(
+        &root.join("target/release/crl"),
+        &root.join("experiments").join(file),
+        &args,
+        &opts,
+    )
+    .map_err(|e| e.to_string())?;
+    println!(
+        "wrote {}, {} and {}",
+        s.array.display(),
+        s.merge.display(),
+        s.submit.display()
+    );
+    if c.submit {
+        let (a, m) = crl_studies::slurm::submit(&s).map_err(|e| e.to_string())?;
+        println!("submitted: array job {a}, merge job {m} (afterok:{a})");
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let slurm_job = match &cli.task {
+        Task::Paper(c) if c.slurm.is_some() => Some(slurm("paper", "paper.toml", c, &[])),
+        Task::Ablate(c) if c.slurm.is_some() => Some(slurm("ablate", "ablation.toml", c, &[])),
+        Task::Sweep(c) if c.slurm.is_some() => Some(slurm("sweep", "sweep.toml", c, &[])),
+        Task::Conventions {
+            common,
+            condition,
+            chosen,
+        } if common.slurm.is_some() => {
+            let d = if chosen.is_empty() {
+                vec![0, 1, 2]
+            } else {
+                chosen.clone()
+            };
+            let extra: Vec<String> = d
+                .iter()
+                .flat_map(|k| ["--record".to_string(), format!("{condition}:{k}")])
+                .collect();
+            Some(slurm("conventions", "paper.toml", common, &extra))
+        }
+        _ => None,
+    };
+    if let Some(r) = slurm_job {
+        return match r {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     if let Task::Bench {
         json,
         scaling,

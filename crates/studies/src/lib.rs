@@ -18,6 +18,7 @@ use crl_metrics::{Code, DyadStability, MeanSe};
 
 pub mod bench;
 pub mod figures;
+pub mod slurm;
 
 use figures::{ConventionRow, SweepPoint, TopView};
 
