@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 
 use clap::{Args, Parser, Subcommand};
 use crl_studies::StudyOptions;
@@ -113,41 +112,30 @@ fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
         o.set = c.set.clone();
     }
     if !c.quiet {
-        // indicatif hides the bar by itself when stderr is not a terminal.
-        let bar = indicatif::ProgressBar::new(0);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:40}] {pos}/{len} dyads ({elapsed})",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix(task.to_string());
-        o.progress = Some(Arc::new(move |done, total| {
-            bar.set_length(total);
-            bar.set_position(done);
-            if done == total {
-                bar.finish_and_clear();
-            }
-        }));
+        o.progress = Some(crl::run::terminal_progress(task));
     }
     o
+}
+
+/// Build the release `crl` binary (the one cluster tasks and the scaling series run).
+fn build_crl(root: &Path) -> Result<PathBuf, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let st = std::process::Command::new(cargo)
+        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
+        .current_dir(root)
+        .status()
+        .map_err(|e| e.to_string())?;
+    if !st.success() {
+        return Err("cargo build -p crl failed".into());
+    }
+    Ok(root.join("target/release/crl"))
 }
 
 fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
     use crl_studies::bench::*;
     let root = root();
     // Build the binary the scaling series runs, outside the timings.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let st = std::process::Command::new(cargo)
-        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
-        .current_dir(&root)
-        .status()
-        .map_err(|e| e.to_string())?;
-    if !st.success() {
-        return Err("cargo build -p crl failed".into());
-    }
-    let crl_bin = root.join("target/release/crl");
+    let crl_bin = build_crl(&root)?;
     let registry = crl::Registry::builtin();
     let paper = root.join("experiments/paper.toml");
     let exp = crl::Experiment::load(&paper, &[]).map_err(|e| e.to_string())?;
@@ -230,15 +218,7 @@ fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), Str
         );
     }
     let root = std::fs::canonicalize(root()).map_err(|e| e.to_string())?;
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let st = std::process::Command::new(cargo)
-        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
-        .current_dir(&root)
-        .status()
-        .map_err(|e| e.to_string())?;
-    if !st.success() {
-        return Err("cargo build -p crl failed".into());
-    }
+    let crl_bin = build_crl(&root)?;
     let mut args: Vec<String> = Vec::new();
     if let Some(d) = c.dyads {
         args.extend(["--dyads".into(), d.to_string()]);
@@ -258,7 +238,7 @@ fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), Str
         cpus: c.cpus,
     };
     let s = crl_studies::slurm::write_scripts(
-        &root.join("target/release/crl"),
+        &crl_bin,
         &root.join("experiments").join(file),
         &args,
         &opts,

@@ -190,21 +190,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 opts.record.push((c, k));
             }
             if !quiet {
-                let bar = indicatif::ProgressBar::new(0);
-                bar.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "[{bar:40}] {pos}/{len} dyads ({elapsed})",
-                    )
-                    .map_err(|e| e.to_string())?
-                    .progress_chars("=> "),
-                );
-                opts.progress = Some(std::sync::Arc::new(move |done, total| {
-                    bar.set_length(total);
-                    bar.set_position(done);
-                    if done == total {
-                        bar.finish_and_clear();
-                    }
-                }));
+                opts.progress = Some(crl::run::terminal_progress("crl run"));
             }
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
             print!("{}", summary.table());

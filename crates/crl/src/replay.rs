@@ -81,42 +81,21 @@ fn round5(x: f64) -> f64 {
 /// Write the replay page of dyad `dyad` of `condition` in `results` to `out`.
 pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> Result<(), String> {
     let traj = trajectory_path(results, condition, dyad);
-    let text = std::fs::read_to_string(&traj).map_err(|e| {
-        format!(
-            "{}: {e}; trajectories are recorded only for the dyads asked for: rerun with `crl run ... --record {condition}:{dyad}`",
-            traj.display()
-        )
-    })?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let get = |k: &str| -> Vec<f64> {
-        header
-            .split_whitespace()
-            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
-            .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
-            .unwrap_or_default()
-    };
-    let (top, bottom) = (get("top"), get("bottom"));
-    let one = |k: &str| {
-        get(k)
-            .first()
-            .copied()
-            .ok_or_else(|| format!("{}: header lacks {k}", traj.display()))
-    };
-    if top.len() != 2 || bottom.len() != 2 {
+    if !traj.exists() {
         return Err(format!(
-            "{}: header lacks the spot positions",
+            "{}: not found; trajectories are recorded only for the dyads asked for: rerun with `crl run ... --record {condition}:{dyad}`",
             traj.display()
         ));
     }
+    let t = crate::run::read_trajectory(&traj)?;
     let arena = Arena {
-        top: [top[0], top[1]],
-        bottom: [bottom[0], bottom[1]],
-        reach_radius: one("reach_radius")?,
-        tie_radius: one("tie_radius")?,
-        body_radius: one("body_radius")?,
+        top: t.top,
+        bottom: t.bottom,
+        reach_radius: t.reach_radius,
+        tie_radius: t.tie_radius,
+        body_radius: t.body_radius,
     };
-    let dt = one("dt")?;
+    let dt = t.dt;
     let rounds_csv = results.join("rounds.csv");
     let mut reader = csv::Reader::from_path(&rounds_csv)
         .map_err(|e| format!("{}: {e}", rounds_csv.display()))?;
@@ -145,26 +124,12 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
             rounds_csv.display()
         ));
     }
-    for (i, line) in lines.skip(1).enumerate() {
-        let f: Vec<f64> = line
-            .split(',')
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}:{}: {e}", traj.display(), i + 3))?;
-        if f.len() != 10 {
-            return Err(format!("{}:{}: expected 10 fields", traj.display(), i + 3));
-        }
+    for f in &t.rows {
         let round = f[0] as u32;
         let r = rounds
             .iter_mut()
             .find(|r| r.round == round)
-            .ok_or_else(|| {
-                format!(
-                    "{}:{}: round {round} is not in rounds.csv",
-                    traj.display(),
-                    i + 3
-                )
-            })?;
+            .ok_or_else(|| format!("{}: round {round} is not in rounds.csv", traj.display()))?;
         r.steps.push([
             round5(f[2]),
             round5(f[3]),

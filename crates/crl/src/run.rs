@@ -428,6 +428,25 @@ struct CheckpointCtx {
 /// A progress hook: called with (dyads done, dyads in all) after every batch.
 pub type ProgressHook = dyn Fn(u64, u64) + Send + Sync;
 
+/// A progress bar on stderr for the command-line tools (indicatif hides it by itself when stderr
+/// is not a terminal).
+pub fn terminal_progress(prefix: &str) -> std::sync::Arc<ProgressHook> {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} dyads ({elapsed})")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(prefix.to_string());
+    std::sync::Arc::new(move |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+        if done == total {
+            bar.finish_and_clear();
+        }
+    })
+}
+
 struct Progress<'a> {
     done: u64,
     total: u64,
@@ -723,4 +742,70 @@ pub fn simulate_one<O: crate::sim::StepObserver>(
     let agents = build_agents(&job.exp, &job.cond, registry)?;
     let s = seed::dyad_seed(job.exp.experiment.seed, &job.cond.name, d as u64);
     Ok(simulate_dyad(&world, agents, job.cond.rounds, d, s, obs))
+}
+
+/// A recorded trajectory file read back: the arena it was recorded in and every row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Top spot centre.
+    pub top: [f64; 2],
+    /// Bottom spot centre.
+    pub bottom: [f64; 2],
+    /// Reach radius.
+    pub reach_radius: f64,
+    /// Tie radius.
+    pub tie_radius: f64,
+    /// Body radius.
+    pub body_radius: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Rows: round, step, x1, y1, hx1, hy1, x2, y2, hx2, hy2.
+    pub rows: Vec<[f64; 10]>,
+}
+
+/// Read a trajectory file written by a run with `--record`; errors name the file and line.
+pub fn read_trajectory(path: &Path) -> Result<Trajectory, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let get = |k: &str| -> Vec<f64> {
+        header
+            .split_whitespace()
+            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
+            .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+            .unwrap_or_default()
+    };
+    let pair = |k: &str| -> Result<[f64; 2], String> {
+        let v = get(k);
+        (v.len() == 2)
+            .then(|| [v[0], v[1]])
+            .ok_or_else(|| format!("{}:1: the header lacks `{k}=x,y`", path.display()))
+    };
+    let one = |k: &str| {
+        get(k)
+            .first()
+            .copied()
+            .ok_or_else(|| format!("{}:1: the header lacks `{k}=`", path.display()))
+    };
+    let mut rows = Vec::new();
+    for (i, line) in lines.skip(1).enumerate() {
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 3))?;
+        let row: [f64; 10] = f
+            .try_into()
+            .map_err(|_| format!("{}:{}: expected 10 fields", path.display(), i + 3))?;
+        rows.push(row);
+    }
+    Ok(Trajectory {
+        top: pair("top")?,
+        bottom: pair("bottom")?,
+        reach_radius: one("reach_radius")?,
+        tie_radius: one("tie_radius")?,
+        body_radius: one("body_radius")?,
+        dt: one("dt")?,
+        rows,
+    })
 }

@@ -11,7 +11,6 @@
 use std::path::{Path, PathBuf};
 
 use crl::run::{Job, RunOptions, jobs_of, run_jobs, simulate_one};
-use crl::sim::TrajectoryRecorder;
 use crl::summary::Summary;
 use crl::{Experiment, Registry};
 use crl_metrics::{Code, DyadStability, MeanSe};
@@ -455,42 +454,26 @@ pub fn top_view_of(
     high_at_top: bool,
     title: String,
 ) -> Result<TopView, StudyError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| StudyError::Other(format!("{}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let get = |k: &str| -> Vec<f64> {
-        header
-            .split_whitespace()
-            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
-            .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
-            .unwrap_or_default()
-    };
-    let (top, bottom) = (get("top"), get("bottom"));
-    let scalar = |k: &str| get(k).first().copied().unwrap_or(f64::NAN);
+    let t = crl::run::read_trajectory(path).map_err(StudyError::Other)?;
     let mut paths = [Vec::new(), Vec::new()];
-    for line in lines.skip(1) {
-        let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
-        if f.len() == 10 && f[0] as u32 == round {
-            paths[0].push((f[2], f[3]));
-            paths[1].push((f[6], f[7]));
-        }
+    for f in t.rows.iter().filter(|f| f[0] as u32 == round) {
+        paths[0].push((f[2], f[3]));
+        paths[1].push((f[6], f[7]));
     }
-    if top.len() != 2 || bottom.len() != 2 || paths[0].is_empty() {
+    if paths[0].is_empty() {
         return Err(StudyError::Other(format!(
-            "{}: no round {round} or no arena header",
+            "{}: no round {round}",
             path.display()
         )));
     }
-    let _ = TrajectoryRecorder::default();
     Ok(TopView {
         title,
-        top: (top[0], top[1]),
-        bottom: (bottom[0], bottom[1]),
+        top: (t.top[0], t.top[1]),
+        bottom: (t.bottom[0], t.bottom[1]),
         high_at_top,
-        reach_radius: scalar("reach_radius"),
-        tie_radius: scalar("tie_radius"),
-        body_radius: scalar("body_radius"),
+        reach_radius: t.reach_radius,
+        tie_radius: t.tie_radius,
+        body_radius: t.body_radius,
         paths,
     })
 }
