@@ -30,8 +30,14 @@ struct Payoff {
     low: f64,
 }
 
-#[derive(Serialize)]
+/// One round of the page, read from `rounds.csv` (its other columns are ignored) and completed
+/// with the recorded steps.
+#[derive(Serialize, serde::Deserialize)]
 struct RoundOut {
+    #[serde(skip_serializing)]
+    condition: String,
+    #[serde(skip_serializing)]
+    dyad: u32,
     round: u32,
     high_at: String,
     action_1: String,
@@ -43,6 +49,7 @@ struct RoundOut {
     outcome: String,
     timeout: bool,
     /// Per step: x1, y1, hx1, hy1, x2, y2, hx2, hy2, step.
+    #[serde(default, skip_deserializing)]
     steps: Vec<[f64; 9]>,
 }
 
@@ -56,22 +63,6 @@ struct Data {
     payoff: Payoff,
     arena: Arena,
     rounds: Vec<RoundOut>,
-}
-
-#[derive(serde::Deserialize)]
-struct RoundRow {
-    condition: String,
-    dyad: u32,
-    round: u32,
-    high_at: String,
-    action_1: String,
-    action_2: String,
-    state_1: String,
-    state_2: String,
-    payoff_1: f64,
-    payoff_2: f64,
-    outcome: String,
-    timeout: bool,
 }
 
 fn round5(x: f64) -> f64 {
@@ -100,22 +91,10 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
     let mut reader = csv::Reader::from_path(&rounds_csv)
         .map_err(|e| format!("{}: {e}", rounds_csv.display()))?;
     let mut rounds: Vec<RoundOut> = Vec::new();
-    for row in reader.deserialize::<RoundRow>() {
+    for row in reader.deserialize::<RoundOut>() {
         let r = row.map_err(|e| format!("{}: {e}", rounds_csv.display()))?;
         if r.condition == condition && r.dyad == dyad {
-            rounds.push(RoundOut {
-                round: r.round,
-                high_at: r.high_at,
-                action_1: r.action_1,
-                action_2: r.action_2,
-                state_1: r.state_1,
-                state_2: r.state_2,
-                payoff_1: r.payoff_1,
-                payoff_2: r.payoff_2,
-                outcome: r.outcome,
-                timeout: r.timeout,
-                steps: Vec::new(),
-            });
+            rounds.push(r);
         }
     }
     if rounds.is_empty() {
