@@ -98,3 +98,18 @@ for f in rounds.csv dyads.csv policies.csv summary.json report.md; do
 done
 ./target/release/crl verify "$T/study/merged"
 echo "slurm: 3 shards merged byte-identical to the local run"
+
+# A lost shard: re-submitting the same scripts re-runs only that shard, and the merge follows.
+rm -rf "$T/study/shards/shard-2" "$T/study/merged"
+bash "$T/study/submit.sh" | tee "$T/resubmit.txt"
+for i in $(seq 1 300); do
+  [ -f "$T/study/merged/manifest.json" ] && break
+  sleep 1
+done
+[ -f "$T/study/merged/manifest.json" ] || { echo "timed out waiting for the second merge"; exit 1; }
+grep -q "nothing to do" "$T/study/logs/shard-1.out" || { echo "shard 1 was run again"; exit 1; }
+grep -q "nothing to do" "$T/study/logs/shard-3.out" || { echo "shard 3 was run again"; exit 1; }
+for f in rounds.csv dyads.csv policies.csv summary.json report.md; do
+  cmp "$T/local/$f" "$T/study/merged/$f" || { echo "$f differs after re-submission"; exit 1; }
+done
+echo "slurm: re-submission re-ran only the missing shard; merged again byte-identical"
