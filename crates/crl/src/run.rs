@@ -280,6 +280,12 @@ pub fn run_jobs(
             out.display()
         )));
     }
+    if !opts.resume && !opts.force && Checkpoint::path(out).exists() {
+        return Err(RunError::Resume(format!(
+            "{} holds an interrupted run: pass --resume to finish it, or --force to start over",
+            out.display()
+        )));
+    }
     if complete && !opts.force && !(opts.resume && checkpoint.is_none()) {
         return Err(RunError::Exists(out.clone()));
     }

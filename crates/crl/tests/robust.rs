@@ -119,7 +119,14 @@ fn a_killed_run_is_visibly_incomplete_and_resumes_to_the_same_bytes() {
         "an interrupted run must not leave rounds.csv"
     );
     assert!(out.join("rounds.csv.part").exists());
-    // The same command without --resume refuses nothing (no results yet) but --resume carries on.
+    // The same command without --resume refuses to throw the interrupted run away.
+    let o = run(&scaling(), &out, &["--dyads", "40"]).output().unwrap();
+    assert!(
+        !o.status.success() && text(&o).contains("--resume"),
+        "{}",
+        text(&o)
+    );
+    // With --resume it carries on, at another thread count.
     let o = ok(run(
         &scaling(),
         &out,
