@@ -95,7 +95,8 @@ struct Common {
 }
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    let r = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::canonicalize(&r).unwrap_or(r)
 }
 
 fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
@@ -217,7 +218,7 @@ fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), Str
             "--slurm with a --set grid: run one grid point per study, or the payoff sweep".into(),
         );
     }
-    let root = std::fs::canonicalize(root()).map_err(|e| e.to_string())?;
+    let root = root();
     let crl_bin = build_crl(&root)?;
     let mut args: Vec<String> = Vec::new();
     if let Some(d) = c.dyads {
