@@ -336,7 +336,7 @@ fn main() -> ExitCode {
                 chosen.clone()
             };
             crl_studies::conventions(&experiments, &o, condition, &d, &registry)
-                .map(|s| (s, o.out, "conventions.svg"))
+                .map(|s| (s, o.out, "conventions.svg, replay-*.html"))
         }
         Task::Bench { .. } => Err(crl_studies::StudyError::Other(
             "bench runs before this".into(),

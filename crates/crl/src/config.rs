@@ -33,10 +33,12 @@ pub enum ConfigError {
         message: String,
     },
     /// A value is out of its allowed range.
-    #[error("{file}: `{key}` = {value}: {allowed}")]
+    #[error("{file}{at}: `{key}` = {value}: {allowed}")]
     Invalid {
         /// The file.
         file: PathBuf,
+        /// `:LINE:COLUMN` of the key in the file when it is there (not for `--set` values).
+        at: String,
         /// Dotted key.
         key: String,
         /// The value found.
@@ -464,7 +466,7 @@ impl Experiment {
                 })?;
         }
         exp.reactive.fill();
-        exp.validate(path)?;
+        exp.validate_text(path, Some(text))?;
         Ok(exp)
     }
 
@@ -482,7 +484,16 @@ impl Experiment {
 
     /// Check every value against its allowed range.
     pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
-        let mut v = Validator { file, err: None };
+        self.validate_text(file, None)
+    }
+
+    /// As [`Experiment::validate`], locating the offending key in `text` (the file's contents).
+    pub fn validate_text(&self, file: &Path, text: Option<&str>) -> Result<(), ConfigError> {
+        let mut v = Validator {
+            file,
+            text,
+            err: None,
+        };
         let a = &self.arena;
         for (k, p) in [
             ("arena.top", a.top),
@@ -625,13 +636,65 @@ impl Experiment {
 
 struct Validator<'a> {
     file: &'a Path,
+    text: Option<&'a str>,
     err: Option<ConfigError>,
+}
+
+/// Where a dotted key (as the validator names it) stands in a TOML text: 1-based line and column.
+/// `condition[i] (name).field` is looked up under the i-th `[[condition]]`; `a.b.c` under the
+/// longest table header that is a prefix (`[a.b]`, then `[a]`), an inline table by its own key.
+pub fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let find_in = |start: usize, name: &str| -> Option<(usize, usize)> {
+        for (i, l) in lines.iter().enumerate().skip(start) {
+            let t = l.trim_start();
+            if t.starts_with('[') {
+                return None;
+            }
+            if let Some(rest) = t.strip_prefix(name)
+                && rest.trim_start().starts_with('=')
+            {
+                return Some((i + 1, l.len() - t.len() + 1));
+            }
+        }
+        None
+    };
+    if let Some(rest) = key.strip_prefix("condition[") {
+        let (idx, rest) = rest.split_once(']')?;
+        let idx: usize = idx.parse().ok()?;
+        let field = rest
+            .split_once(").")
+            .map(|(_, f)| f)
+            .unwrap_or(rest.trim_start_matches('.'));
+        let first = field.split('.').next()?;
+        let header = lines
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.trim() == "[[condition]]")
+            .nth(idx)?
+            .0;
+        return find_in(header + 1, first);
+    }
+    let parts: Vec<&str> = key.split('.').collect();
+    for k in (1..parts.len()).rev() {
+        let header = format!("[{}]", parts[..k].join("."));
+        if let Some(h) = lines.iter().position(|l| l.trim() == header) {
+            return find_in(h + 1, parts[k]);
+        }
+    }
+    None
 }
 
 impl Validator<'_> {
     fn fail(&mut self, key: &str, value: String, allowed: &str) {
         if self.err.is_none() {
+            let at = self
+                .text
+                .and_then(|t| locate(t, key))
+                .map(|(l, c)| format!(":{l}:{c}"))
+                .unwrap_or_default();
             self.err = Some(ConfigError::Invalid {
+                at,
                 file: self.file.to_owned(),
                 key: key.to_owned(),
                 value,
@@ -813,6 +876,26 @@ dyads = 50
         assert!(err.contains("dyads") && err.contains("at least 1"), "{err}");
         let err = load("", &[]).unwrap_err().to_string();
         assert!(err.contains("condition"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_values_are_located() {
+        let text = format!("[arena]\ntop = [0.0, 5.2]\nreach_radius = -1.0\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.starts_with("test.toml:3:1: `arena.reach_radius`"),
+            "{err}"
+        );
+        let text = format!("{MIN}\n[adaptive.actor-critic]\n  gamma = 3.0\n");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(err.contains("test.toml:10:3:"), "{err}");
+        let err = load(&MIN.replace("dyads = 50", "dyads = 0"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("test.toml:7:1:"), "{err}");
+        // A --set value has no line.
+        let err = load(MIN, &["body.dt=-1"]).unwrap_err().to_string();
+        assert!(err.starts_with("test.toml: `body.dt`"), "{err}");
     }
 
     #[test]
