@@ -448,30 +448,23 @@ pub fn summarise(
     let mut accs = Vec::new();
     for (c, dyads) in data {
         let acc = score_condition(*c, dyads);
-        let m = acc.metrics();
-        sums.push(crate::summary::ConditionSummary {
-            name: c.name(),
-            model: "human".into(),
-            mode: c.mode.as_str().into(),
-            learners: Vec::new(),
-            payoff: crate::summary::PayoffJson {
+        sums.push(crate::summary::ConditionSummary::from_acc(
+            c.name(),
+            "human".into(),
+            c.mode.as_str().into(),
+            Vec::new(),
+            crate::summary::PayoffJson {
                 high: c.high_payoff(),
                 low: 1.0,
             },
-            rounds: dyads
+            dyads
                 .iter()
                 .map(|d| d.rounds.len() as u32)
                 .max()
                 .unwrap_or(0),
-            dyads: dyads.len() as u32,
-            efficiency: m.efficiency,
-            fairness: m.fairness,
-            stability: m.stability,
-            adaptive_reliance: m.adaptive_reliance,
-            replays: 0,
-            timeouts: 0,
-            direction_encoding_dyads: acc.direction_kept,
-        });
+            dyads.len() as u32,
+            &acc,
+        ));
         accs.push(acc);
     }
     (sums, accs)

@@ -422,7 +422,7 @@ pub fn summarize(
     let conditions = jobs
         .iter()
         .zip(&accs)
-        .map(|(j, a)| ConditionSummary::new(&j.cond, j.exp.learners_for(&j.cond), a.metrics(), a))
+        .map(|(j, a)| ConditionSummary::new(&j.cond, j.exp.learners_for(&j.cond), a))
         .collect();
     let conds: Vec<ConditionSection> = jobs.iter().map(|j| j.cond.clone()).collect();
     let mut summary = Summary::new(name, seed, conditions);
@@ -434,6 +434,24 @@ pub fn summarize(
         summary.conditions.extend(hsum);
     }
     Ok(summary)
+}
+
+/// [`summarize`] of the final `rounds.csv` and `dyads.csv` of a results directory.
+pub fn summarize_dir(
+    dir: &Path,
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    humans: Option<&Path>,
+) -> Result<Summary, RunError> {
+    summarize(
+        name,
+        seed,
+        jobs,
+        &dir.join("rounds.csv"),
+        &dir.join("dyads.csv"),
+        humans,
+    )
 }
 
 /// Write `report.md` and `summary.json` from the final CSV files, then the manifest, last.
@@ -448,14 +466,7 @@ pub fn finish(
     shard: Shard,
     start_unix: u64,
 ) -> Result<Summary, RunError> {
-    let summary = summarize(
-        name,
-        seed,
-        jobs,
-        &dir.join("rounds.csv"),
-        &dir.join("dyads.csv"),
-        humans,
-    )?;
+    let summary = summarize_dir(dir, name, seed, jobs, humans)?;
     write_all(&dir.join("report.md"), summary.report().as_bytes()).map_err(io(dir))?;
     summary.write(dir).map_err(io(dir))?;
     let humans_abs = humans.map(|h| std::fs::canonicalize(h).unwrap_or_else(|_| h.to_owned()));

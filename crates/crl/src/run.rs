@@ -196,6 +196,16 @@ fn part(dir: &Path, name: &str) -> PathBuf {
     dir.join(format!("{name}.part"))
 }
 
+/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
+fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
+    [0, 1].map(|p| {
+        d.rounds
+            .iter()
+            .filter(|r| r.actions[p].is_adaptive())
+            .count()
+    })
+}
+
 /// The model's per-round records as the metrics see them.
 pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
     d.rounds
@@ -291,33 +301,23 @@ pub fn run_jobs(
     }
     if opts.resume && checkpoint.is_none() && complete {
         // Nothing to resume: the run finished. Leave it as it is.
-        return crate::results::summarize(
-            name,
-            seed,
-            jobs,
-            &out.join("rounds.csv"),
-            &out.join("dyads.csv"),
-            humans,
-        );
+        return crate::results::summarize_dir(out, name, seed, jobs, humans);
     }
     std::fs::create_dir_all(out).map_err(io(out))?;
-    if checkpoint.is_none() {
-        for name in OUTPUT_FILES
+    // A fresh run starts from nothing; a resumed one keeps its CSV parts and rewrites the rest.
+    let stale: Vec<&str> = if checkpoint.is_none() {
+        OUTPUT_FILES
             .iter()
             .chain(["manifest.json", "checkpoint.json"].iter())
-        {
-            let p = out.join(name);
-            if p.exists() {
-                std::fs::remove_file(&p).map_err(io(&p))?;
-            }
-        }
+            .copied()
+            .collect()
     } else {
-        // A resumed run rewrites everything after the CSV files.
-        for name in ["report.md", "summary.json", "manifest.json"] {
-            let p = out.join(name);
-            if p.exists() {
-                std::fs::remove_file(&p).map_err(io(&p))?;
-            }
+        vec!["report.md", "summary.json", "manifest.json"]
+    };
+    for name in stale {
+        let p = out.join(name);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(io(&p))?;
         }
     }
     // Build one pair per condition up front so a bad learner name fails before any work.
@@ -611,12 +611,7 @@ fn write_dyad(
     }
     let score = score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low);
     let n = d.rounds.len();
-    let adaptive = [0, 1].map(|p| {
-        d.rounds
-            .iter()
-            .filter(|r| r.actions[p].is_adaptive())
-            .count()
-    });
+    let adaptive = adaptive_counts(d);
     let timeouts = d.rounds.iter().filter(|r| r.timeout).count();
     let replays: u32 = d.rounds.iter().map(|r| r.replays).sum();
     w.dyads
@@ -668,27 +663,19 @@ pub fn condition_metrics(
     cond: &ConditionSection,
     registry: &Registry,
 ) -> Result<(MetricSummary, ConditionAccumulator), String> {
-    let world = World::new(exp, cond);
+    let job = Job {
+        exp: exp.clone(),
+        cond: cond.clone(),
+    };
     let dyads: Vec<DyadRecord> = (0..cond.dyads)
         .into_par_iter()
-        .map(|d| {
-            let agents = build_agents(exp, cond, registry)?;
-            let s = seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
-            Ok(simulate_dyad(&world, agents, cond.rounds, d, s, &mut ()))
-        })
+        .map(|d| simulate_one(&job, registry, d, &mut ()))
         .collect::<Result<_, String>>()?;
     let mut acc = ConditionAccumulator::default();
     for d in &dyads {
         acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
-        let n = d.rounds.len();
-        for p in 0..2 {
-            acc.add_reliance(
-                d.rounds
-                    .iter()
-                    .filter(|r| r.actions[p].is_adaptive())
-                    .count(),
-                n,
-            );
+        for a in adaptive_counts(d) {
+            acc.add_reliance(a, d.rounds.len());
         }
     }
     Ok((acc.metrics(), acc))
@@ -696,35 +683,25 @@ pub fn condition_metrics(
 
 impl ConditionSummary {
     /// The summary entry of a model condition.
-    pub fn new(
-        c: &ConditionSection,
-        learners: &[String; 2],
-        m: MetricSummary,
-        acc: &ConditionAccumulator,
-    ) -> Self {
+    pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
         let learners = match c.model {
             crate::config::Model::ReactiveOnly => vec!["none".to_string(), "none".to_string()],
             _ => learners.to_vec(),
         };
-        ConditionSummary {
-            name: c.name.clone(),
-            model: c.model.as_str().to_owned(),
-            mode: c.model.mode().as_str().to_owned(),
+        let payoff = PayoffJson {
+            high: c.payoff.high,
+            low: c.payoff.low,
+        };
+        Self::from_acc(
+            c.name.clone(),
+            c.model.as_str().to_owned(),
+            c.model.mode().as_str().to_owned(),
             learners,
-            payoff: PayoffJson {
-                high: c.payoff.high,
-                low: c.payoff.low,
-            },
-            rounds: c.rounds,
-            dyads: c.dyads,
-            efficiency: m.efficiency,
-            fairness: m.fairness,
-            stability: m.stability,
-            adaptive_reliance: m.adaptive_reliance,
-            replays: acc.replays,
-            timeouts: acc.timeouts,
-            direction_encoding_dyads: acc.direction_kept,
-        }
+            payoff,
+            c.rounds,
+            c.dyads,
+            acc,
+        )
     }
 }
 

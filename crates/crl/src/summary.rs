@@ -95,6 +95,40 @@ pub fn sample<'a>(acc: &'a ConditionAccumulator, metric: &str) -> &'a [f64] {
     }
 }
 
+impl ConditionSummary {
+    /// An entry with every metric taken from the condition's accumulator (replay and timeout
+    /// counts included), so the model and the humans are summarised by the same code.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_acc(
+        name: String,
+        model: String,
+        mode: String,
+        learners: Vec<String>,
+        payoff: PayoffJson,
+        rounds: u32,
+        dyads: u32,
+        acc: &ConditionAccumulator,
+    ) -> Self {
+        let m = acc.metrics();
+        Self {
+            name,
+            model,
+            mode,
+            learners,
+            payoff,
+            rounds,
+            dyads,
+            efficiency: m.efficiency,
+            fairness: m.fairness,
+            stability: m.stability,
+            adaptive_reliance: m.adaptive_reliance,
+            replays: acc.replays,
+            timeouts: acc.timeouts,
+            direction_encoding_dyads: acc.direction_kept,
+        }
+    }
+}
+
 impl Summary {
     /// A summary with no tests yet.
     pub fn new(experiment: &str, seed: u64, conditions: Vec<ConditionSummary>) -> Self {
