@@ -161,65 +161,38 @@ fn find(s: &Summary, pred: impl Fn(&ConditionSummary) -> bool) -> Option<&Condit
     s.conditions.iter().find(|c| pred(c))
 }
 
-/// Figure (a): efficiency, fairness and stability, model beside human, ballistic beside dynamic,
-/// one row of panels per stakes level.
-pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
-    let root = SVGBackend::new(path, (1200, 820)).into_drawing_area();
+/// A figure of bar panels: a title and a legend on top, one row per stakes level (4-1, 2-1), one
+/// panel per metric, the bars of each panel given by `bars(high_payoff, metric)`.
+fn stakes_grid(
+    path: &Path,
+    width: u32,
+    title: &str,
+    items: &[(&str, RGBColor)],
+    metrics: &[&str],
+    bars: impl Fn(f64, &str) -> Vec<Bar>,
+) -> Result<(), FigureError> {
+    let root = SVGBackend::new(path, (width, 820)).into_drawing_area();
     root.fill(&WHITE).fig(path)?;
     let (head, body) = root.split_vertically(70);
-    head.draw(&Text::new(
-        format!(
-            "CRL model vs humans (Hawkins & Goldstone 2016): mean ± SE — experiment '{}', seed {}",
-            s.experiment, s.seed
-        ),
-        (20, 4),
-        ("sans-serif", 18),
-    ))
-    .fig(path)?;
+    head.draw(&Text::new(title.to_string(), (20, 4), ("sans-serif", 18)))
+        .fig(path)?;
     let (_, leg) = head.split_vertically(34);
-    legend(
-        &leg,
-        &[
-            ("model ballistic (td-learning)", MODEL_BALLISTIC),
-            ("human ballistic", HUMAN_BALLISTIC),
-            ("model dynamic (crl)", MODEL_DYNAMIC),
-            ("human dynamic", HUMAN_DYNAMIC),
-        ],
-    )
-    .fig(path)?;
-    let rows = body.split_evenly((2, 3));
+    legend(&leg, items).fig(path)?;
+    let n = metrics.len();
+    let rows = body.split_evenly((2, n));
     for (r, (stakes, high)) in [("high stakes (4-1)", 4.0), ("low stakes (2-1)", 2.0)]
         .iter()
         .enumerate()
     {
-        for (k, metric) in ["efficiency", "fairness", "stability"].iter().enumerate() {
-            let pick = |model: bool, mode: &str| {
-                find(s, |c| {
-                    c.payoff.high == *high && c.mode == mode && ((c.model == "human") != model)
-                })
-            };
-            let mut bars = Vec::new();
-            for (model, mode, label, color) in [
-                (true, "ballistic", "model", MODEL_BALLISTIC),
-                (false, "ballistic", "human", HUMAN_BALLISTIC),
-                (true, "dynamic", "model", MODEL_DYNAMIC),
-                (false, "dynamic", "human", HUMAN_DYNAMIC),
-            ] {
-                if let Some(c) = pick(model, mode) {
-                    bars.push(Bar {
-                        label: format!("{label} {}", &mode[..3]),
-                        value: value(c, metric),
-                        color,
-                    });
-                }
-            }
+        for (k, metric) in metrics.iter().enumerate() {
             let (y_desc, ymax) = metric_axis(metric);
+            let caption = format!("{}, {stakes}", metric.replace('_', " "));
             bar_panel(
-                &rows[r * 3 + k],
-                &format!("{metric}, {stakes}"),
+                &rows[r * n + k],
+                &caption,
                 y_desc,
                 ymax,
-                &bars,
+                &bars(*high, metric),
             )
             .fig(path)?;
         }
@@ -228,65 +201,81 @@ pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
     Ok(())
 }
 
+/// Figure (a): efficiency, fairness and stability, model beside human, ballistic beside dynamic,
+/// one row of panels per stakes level.
+pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
+    let series = [
+        (true, "ballistic", "model", MODEL_BALLISTIC),
+        (false, "ballistic", "human", HUMAN_BALLISTIC),
+        (true, "dynamic", "model", MODEL_DYNAMIC),
+        (false, "dynamic", "human", HUMAN_DYNAMIC),
+    ];
+    stakes_grid(
+        path,
+        1200,
+        &format!(
+            "CRL model vs humans (Hawkins & Goldstone 2016): mean ± SE — experiment '{}', seed {}",
+            s.experiment, s.seed
+        ),
+        &[
+            ("model ballistic (td-learning)", MODEL_BALLISTIC),
+            ("human ballistic", HUMAN_BALLISTIC),
+            ("model dynamic (crl)", MODEL_DYNAMIC),
+            ("human dynamic", HUMAN_DYNAMIC),
+        ],
+        &["efficiency", "fairness", "stability"],
+        |high, metric| {
+            series
+                .iter()
+                .filter_map(|&(model, mode, label, color)| {
+                    find(s, |c| {
+                        c.payoff.high == high && c.mode == mode && ((c.model == "human") != model)
+                    })
+                    .map(|c| Bar {
+                        label: format!("{label} {}", &mode[..3]),
+                        value: value(c, metric),
+                        color,
+                    })
+                })
+                .collect()
+        },
+    )
+}
+
 /// Figure (b): the ablation, one row per stakes level, one panel per metric, CRL beside its
 /// ablations.
 pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
-    let root = SVGBackend::new(path, (1400, 820)).into_drawing_area();
-    root.fill(&WHITE).fig(path)?;
-    let (head, body) = root.split_vertically(70);
-    head.draw(&Text::new(
-        format!("Ablation: full CRL vs reactive-only vs adaptive-only (dynamic arena), mean ± SE — seed {}", s.seed),
-        (20, 4),
-        ("sans-serif", 18),
-    ))
-    .fig(path)?;
-    let (_, leg) = head.split_vertically(34);
     let models = [
         ("crl", MODEL_DYNAMIC),
         ("reactive-only", RGBColor(44, 160, 44)),
         ("adaptive-only", MODEL_BALLISTIC),
     ];
-    legend(
-        &leg,
+    stakes_grid(
+        path,
+        1400,
+        &format!(
+            "Ablation: full CRL vs reactive-only vs adaptive-only (dynamic arena), mean ± SE — seed {}",
+            s.seed
+        ),
         &[
             ("full CRL", models[0].1),
             ("reactive-only (adaptive layer off)", models[1].1),
             ("adaptive-only (reactive layer off)", models[2].1),
         ],
-    )
-    .fig(path)?;
-    let rows = body.split_evenly((2, 4));
-    for (r, (stakes, high)) in [("high stakes (4-1)", 4.0), ("low stakes (2-1)", 2.0)]
-        .iter()
-        .enumerate()
-    {
-        for (k, metric) in ["efficiency", "fairness", "stability", "adaptive_reliance"]
-            .iter()
-            .enumerate()
-        {
-            let bars: Vec<Bar> = models
+        &["efficiency", "fairness", "stability", "adaptive_reliance"],
+        |high, metric| {
+            models
                 .iter()
                 .filter_map(|(m, color)| {
-                    find(s, |c| c.payoff.high == *high && c.model == *m).map(|c| Bar {
+                    find(s, |c| c.payoff.high == high && c.model == *m).map(|c| Bar {
                         label: m.to_string(),
                         value: value(c, metric),
                         color: *color,
                     })
                 })
-                .collect();
-            let (y_desc, ymax) = metric_axis(metric);
-            bar_panel(
-                &rows[r * 4 + k],
-                &format!("{}, {stakes}", metric.replace('_', " ")),
-                y_desc,
-                ymax,
-                &bars,
-            )
-            .fig(path)?;
-        }
-    }
-    root.present().fig(path)?;
-    Ok(())
+                .collect()
+        },
+    )
 }
 
 /// One point of a sweep: its label, its x value, and its metric values.
