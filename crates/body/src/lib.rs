@@ -82,22 +82,32 @@ impl Default for DriveParams {
 ///
 /// Midpoint integration: turn half the step's rotation, translate the full step along the new
 /// heading, turn the other half. For a constant command this follows the arc to second order; with
-/// `m_l == m_r` it is an exact straight line. The heading is renormalised every step so that
-/// rounding never lets it drift off the unit circle.
+/// `m_l == m_r` it is a straight line. The heading is renormalised every step so that
+/// rounding never lets it drift off the unit circle: the rotation keeps its length within a few
+/// ulps of 1, so one Newton step for `1/|h|`, `h (3 - |h|^2) / 2`, restores it to rounding
+/// without a square root or a division.
 #[inline]
 pub fn step_drive(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64) {
+    let a = half_turn(cmd, p, dt);
+    drive_with(pose, cmd, p, dt, small_sin_cos(a));
+}
+
+/// Half the step's rotation, `omega dt / 2`.
+#[inline(always)]
+fn half_turn(cmd: WheelCommand, p: &DriveParams, dt: f64) -> f64 {
+    0.5 * (p.k_w * (cmd.right - cmd.left)) * dt
+}
+
+/// The midpoint step given `(sin, cos)` of the half turn. A straight command (`sin = 0`,
+/// `cos = 1`) moves along the heading and leaves it as it is up to the renormalisation.
+#[inline(always)]
+fn drive_with(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64, (s, c): (f64, f64)) {
     let v = p.k_v * (cmd.left + cmd.right);
-    let omega = p.k_w * (cmd.right - cmd.left);
-    if omega == 0.0 {
-        pose.position += pose.heading * (v * dt);
-        return;
-    }
-    let (s, c) = small_sin_cos(0.5 * omega * dt);
     let rot = DVec2::new(c, s);
     let mid = rot.rotate(pose.heading);
     pose.position += mid * (v * dt);
     let h = rot.rotate(mid);
-    pose.heading = h * h.length_recip();
+    pose.heading = h * (1.5 - 0.5 * h.length_squared());
 }
 
 /// One left/right sensor pair reading.
@@ -155,15 +165,19 @@ impl Default for SensorParams {
 /// `s = max(0, 1 - d / R) * (1 - |phi| / pi)`. `phi` must lie in `[-pi, pi]`.
 #[inline]
 pub fn activation(d: f64, phi: f64, range: f64) -> f64 {
-    let prox = 1.0 - d * range.recip();
-    if prox <= 0.0 {
-        return 0.0;
-    }
-    prox * (1.0 - phi.abs() * std::f64::consts::FRAC_1_PI)
+    activation_inv(d, phi, range.recip())
+}
+
+/// [`activation`] with the reciprocal of the range precomputed (the same bits).
+#[inline(always)]
+fn activation_inv(d: f64, phi: f64, inv_range: f64) -> f64 {
+    let prox = 1.0 - d * inv_range;
+    let s = prox * (1.0 - phi.abs() * std::f64::consts::FRAC_1_PI);
+    if prox <= 0.0 { 0.0 } else { s }
 }
 
 /// Wrap an angle into `[-pi, pi]`.
-#[inline]
+#[inline(always)]
 pub fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     if a > PI {
@@ -175,6 +189,19 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// The odd polynomial of [`fast_atan2`]: `atan t = t P(t^2)` on `[0, 1]`.
+const ATAN_C: [f64; 9] = [
+    0.9999999055457105,
+    -0.333326578525958,
+    0.19986537489138684,
+    -0.1416433337508705,
+    0.10507319786920057,
+    -0.07247950662104494,
+    0.03989956003880088,
+    -0.014458697067324444,
+    0.002468246624679835,
+];
+
 /// `atan2(y, x)` to within 1e-8 rad, without a libm call.
 ///
 /// Range reduction to `[0, 1]` and an odd least-squares polynomial of degree 17 fitted on
@@ -182,34 +209,17 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// the dependency chain short. A sensor's activation depends on the angle through `|phi| / pi`,
 /// so the error is below 3e-9 in activation units, six orders of magnitude under the sensor
 /// noise. Profiling put libm's `atan2` at a fifth of a step (`docs/performance.md`).
-#[inline]
+#[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
-    const C: [f64; 9] = [
-        0.9999999055457105,
-        -0.333326578525958,
-        0.19986537489138684,
-        -0.1416433337508705,
-        0.10507319786920057,
-        -0.07247950662104494,
-        0.03989956003880088,
-        -0.014458697067324444,
-        0.002468246624679835,
-    ];
+    const C: [f64; 9] = ATAN_C;
     let (ax, ay) = (x.abs(), y.abs());
-    let (num, den, swap) = if ay > ax {
-        (ax, ay, true)
-    } else {
-        (ay, ax, false)
-    };
-    if den == 0.0 {
-        return if x.is_sign_negative() {
-            PI.copysign(y)
-        } else {
-            0.0f64.copysign(y)
-        };
-    }
-    let t = num / den;
+    // Branch-free (selects), so that two calls side by side become one pair of SIMD lanes.
+    let swap = ay > ax;
+    let num = if swap { ax } else { ay };
+    let den = if swap { ay } else { ax };
+    // den = 0 only at the origin: t = 0 gives +-0 or +-pi by the sign rules below, as libm.
+    let t = if den == 0.0 { 0.0 } else { num / den };
     let z = t * t;
     let z2 = z * z;
     let z4 = z2 * z2;
@@ -219,27 +229,38 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
     let p45 = C[4] + C[5] * z;
     let p67 = C[6] + C[7] * z;
     let p = (p01 + z2 * p23) + z4 * ((p45 + z2 * p67) + z4 * C[8]);
-    let mut a = p * t;
-    if swap {
-        a = FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = PI - a;
-    }
+    let a = p * t;
+    let a = if swap { FRAC_PI_2 - a } else { a };
+    let a = if x.is_sign_negative() { PI - a } else { a };
     if y.is_sign_negative() { -a } else { a }
 }
 
 /// `(sin a, cos a)`, by its Taylor series for the small angles of one time step (|a| < 0.25:
-/// truncation error below 1e-13), by libm otherwise.
+/// truncation error below 1e-13), by libm otherwise. The series' coefficients are constants
+/// (`1/k!`), so no division is left in the step (divisions were a tenth of a step's time).
 #[inline]
 pub fn small_sin_cos(a: f64) -> (f64, f64) {
-    if a.abs() >= 0.25 {
-        return a.sin_cos();
+    if a.abs() < 0.25 {
+        taylor_sin_cos(a)
+    } else {
+        a.sin_cos()
     }
+}
+
+/// The series of [`small_sin_cos`].
+#[inline(always)]
+fn taylor_sin_cos(a: f64) -> (f64, f64) {
+    const S: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
+    const C: [f64; 5] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+    ];
     let a2 = a * a;
-    let s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
-    let c = 1.0
-        - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))));
+    let s = a + a * a2 * (S[0] + a2 * (S[1] + a2 * (S[2] + a2 * S[3])));
+    let c = 1.0 + a2 * (C[0] + a2 * (C[1] + a2 * (C[2] + a2 * (C[3] + a2 * C[4]))));
     (s, c)
 }
 
@@ -250,51 +271,116 @@ pub fn small_sin_cos(a: f64) -> (f64, f64) {
 /// `bearing + alpha`.
 #[inline]
 pub fn sense_pair(pose: &Pose, emitter: DVec2, alpha: f64, range: f64) -> SensorPair {
+    pair_reading(pose, emitter, alpha, range, range.recip())
+}
+
+/// [`sense_pair`] with `1 / range` given. Out of range is decided on the squared distance, so
+/// the square root is only taken for an emitter in range.
+#[inline(always)]
+fn pair_reading(pose: &Pose, emitter: DVec2, alpha: f64, range: f64, inv_range: f64) -> SensorPair {
     let w = emitter - pose.position;
-    let d = w.length();
-    if d >= range {
+    let d2 = w.length_squared();
+    if d2 >= range * range {
         return SensorPair::default();
     }
-    let h = pose.heading;
+    in_range_reading(pose.heading, w, d2, alpha, inv_range)
+}
+
+/// The reading of a pair for an emitter at offset `w` (squared length `d2`) from a body with
+/// heading `h`, assuming it is in range.
+#[inline(always)]
+fn in_range_reading(h: DVec2, w: DVec2, d2: f64, alpha: f64, inv_range: f64) -> SensorPair {
+    let d = d2.sqrt();
     let bearing = fast_atan2(h.perp_dot(w), h.dot(w));
     SensorPair {
-        left: activation(d, wrap_angle(bearing - alpha), range),
-        right: activation(d, wrap_angle(bearing + alpha), range),
+        left: activation_inv(d, wrap_angle(bearing - alpha), inv_range),
+        right: activation_inv(d, wrap_angle(bearing + alpha), inv_range),
     }
 }
 
-/// Read all six sensors, each with fresh Gaussian noise drawn from `rng`.
+/// Which of the three sensor pairs a controller reads this round. A pair that is not read is
+/// neither computed nor given noise: its reading in the [`Percept`] is 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Reads {
+    /// The high-spot pair `s^H`.
+    pub high: bool,
+    /// The low-spot pair `s^L`.
+    pub low: bool,
+    /// The other-agent pair `s^A`.
+    pub agent: bool,
+}
+
+impl Reads {
+    /// All six sensors.
+    pub const ALL: Self = Self {
+        high: true,
+        low: true,
+        agent: true,
+    };
+    /// No sensor (a controller that ignores its percept).
+    pub const NONE: Self = Self {
+        high: false,
+        low: false,
+        agent: false,
+    };
+
+    /// Whether any pair is read.
+    pub fn any(self) -> bool {
+        self.high | self.low | self.agent
+    }
+}
+
+/// Read the sensor pairs in `reads`, each sensor with fresh Gaussian noise drawn from `rng`.
 ///
-/// Noise is added to every sensor every step, also when the emitter is out of range, and the
-/// reading is not clipped at 0 (our choice, `docs/model.md`): the noise stays unbiased.
-/// Draw order is fixed (high l/r, low l/r, agent l/r) so a seed gives one trajectory.
-#[inline]
+/// Noise is added to every read sensor every step, also when the emitter is out of range, and
+/// the reading is not clipped at 0 (our choice, `docs/model.md`): the noise stays unbiased.
+/// Draw order is fixed (high l/r, low l/r, agent l/r, skipping the pairs not read) so a seed
+/// gives one trajectory. Pairs not read are 0 and take no draws.
+#[inline(always)]
 pub fn sense(
     pose: &Pose,
-    high: DVec2,
-    low: DVec2,
-    other: DVec2,
+    emitters: [DVec2; 3],
+    reads: Reads,
     p: &SensorParams,
     rng: &mut SimRng,
 ) -> Percept {
-    let mut n = || -> f64 { rng.sample(StandardNormal) };
-    let h = sense_pair(pose, high, p.high_angle, p.range);
-    let l = sense_pair(pose, low, p.low_angle, p.range);
-    let a = sense_pair(pose, other, p.agent_angle, p.range);
-    Percept {
-        high: SensorPair {
-            left: h.left + p.spot_noise * n(),
-            right: h.right + p.spot_noise * n(),
+    let inv_range = p.range.recip();
+    let zero = SensorPair::default();
+    let noiseless = Percept {
+        high: if reads.high {
+            pair_reading(pose, emitters[0], p.high_angle, p.range, inv_range)
+        } else {
+            zero
         },
-        low: SensorPair {
-            left: l.left + p.spot_noise * n(),
-            right: l.right + p.spot_noise * n(),
+        low: if reads.low {
+            pair_reading(pose, emitters[1], p.low_angle, p.range, inv_range)
+        } else {
+            zero
         },
-        agent: SensorPair {
-            left: a.left + p.agent_noise * n(),
-            right: a.right + p.agent_noise * n(),
+        agent: if reads.agent {
+            pair_reading(pose, emitters[2], p.agent_angle, p.range, inv_range)
+        } else {
+            zero
         },
-    }
+    };
+    add_noise(noiseless, reads, p, rng)
+}
+
+/// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r.
+#[inline(always)]
+fn add_noise(mut x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
+    let mut noisy = |read: bool, s: &mut SensorPair, sigma: f64| {
+        if read {
+            let nl: f64 = rng.sample(StandardNormal);
+            let nr: f64 = rng.sample(StandardNormal);
+            s.left += sigma * nl;
+            s.right += sigma * nr;
+        }
+    };
+    noisy(reads.high, &mut x.high, p.spot_noise);
+    noisy(reads.low, &mut x.low, p.spot_noise);
+    noisy(reads.agent, &mut x.agent, p.agent_noise);
+    x
 }
 
 /// Separate two discs whose centres are closer than `min_distance` (the sum of their radii).
@@ -407,7 +493,7 @@ mod tests {
         let n = 20_000;
         let (mut s1, mut s2) = (0.0, 0.0);
         for _ in 0..n {
-            let p = sense(&pose, far, far, far, &params, &mut rng);
+            let p = sense(&pose, [far; 3], Reads::ALL, &params, &mut rng);
             s1 += p.agent.left;
             s2 += p.agent.left * p.agent.left;
         }
@@ -418,9 +504,54 @@ mod tests {
         let mut a = SimRng::seed_from_u64(3);
         let mut b = SimRng::seed_from_u64(3);
         assert_eq!(
-            sense(&pose, far, far, far, &params, &mut a),
-            sense(&pose, far, far, far, &params, &mut b)
+            sense(&pose, [far; 3], Reads::ALL, &params, &mut a),
+            sense(&pose, [far; 3], Reads::ALL, &params, &mut b)
         );
+    }
+
+    #[test]
+    fn unread_pairs_are_zero_and_take_no_draws() {
+        let pose = Pose::new(DVec2::ZERO, 0.0);
+        let near = DVec2::new(1.0, 0.5);
+        let params = SensorParams::default();
+        let only_low = Reads {
+            high: false,
+            low: true,
+            agent: false,
+        };
+        let mut a = SimRng::seed_from_u64(11);
+        let p = sense(&pose, [near; 3], only_low, &params, &mut a);
+        assert_eq!(p.high, SensorPair::default());
+        assert_eq!(p.agent, SensorPair::default());
+        // The low pair took exactly the first two draws of the stream.
+        let mut b = SimRng::seed_from_u64(11);
+        let nl: f64 = b.sample(StandardNormal);
+        let nr: f64 = b.sample(StandardNormal);
+        let clean = sense_pair(&pose, near, params.low_angle, params.range);
+        assert_eq!(p.low.left, clean.left + params.spot_noise * nl);
+        assert_eq!(p.low.right, clean.right + params.spot_noise * nr);
+        assert_eq!(a, b);
+        let mut c = SimRng::seed_from_u64(11);
+        assert_eq!(
+            sense(&pose, [near; 3], Reads::NONE, &params, &mut c),
+            Percept::default()
+        );
+        assert_eq!(c, SimRng::seed_from_u64(11));
+    }
+
+    #[test]
+    fn heading_stays_unit_over_a_million_turning_steps() {
+        let mut pose = Pose::new(DVec2::ZERO, 0.3);
+        let p = DriveParams::default();
+        for i in 0..1_000_000u32 {
+            let turn = [0.05, -0.2, 0.7, 0.0, 15.0][(i % 5) as usize];
+            let cmd = WheelCommand {
+                left: 0.3,
+                right: 0.3 + turn,
+            };
+            step_drive(&mut pose, cmd, &p, 0.002);
+        }
+        assert!((pose.heading.length() - 1.0).abs() < 4.0 * f64::EPSILON);
     }
 
     #[test]

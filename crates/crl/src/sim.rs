@@ -6,10 +6,10 @@
 //! 1 then player 2), both compute wheels, both move, contact is resolved, the rules judge.
 
 use crl_adaptive::{Action, Learner, NoLearner, State, Transition};
-use crl_body::{DriveParams, Pose, SensorParams, resolve_contact, sense, step_drive};
+use crl_body::{DriveParams, Pose, Reads, SensorParams, resolve_contact, sense, step_drive};
 use crl_game::{Arena, Layout, Location, Payoffs, Resolution, TimeoutPolicy, judge};
 use crl_inhibitor::{Inhibitor, PaperBridge};
-use crl_reactive::{Braitenberg, ForwardOnly, ReactiveController};
+use crl_reactive::{Braitenberg, Controller, ForwardOnly, Inhibition, ReactiveController};
 use glam::DVec2;
 use rand::Rng;
 
@@ -95,8 +95,8 @@ pub enum Launch {
 pub struct Agent {
     /// Adaptive layer.
     pub learner: Box<dyn Learner>,
-    /// Reactive layer.
-    pub controller: Box<dyn ReactiveController>,
+    /// Reactive layer (`Controller::Custom` holds any other [`ReactiveController`]).
+    pub controller: Controller,
     /// Inhibitor bridge.
     pub inhibitor: Box<dyn Inhibitor>,
     /// Launch rule.
@@ -125,18 +125,16 @@ pub fn build_agents(
             )?,
         };
         let params = exp.reactive.params();
-        let (controller, launch): (Box<dyn ReactiveController>, Launch) = match cond.model {
+        let (controller, launch): (Controller, Launch) = match cond.model {
             Model::Crl | Model::ReactiveOnly => (
-                Box::new(Braitenberg::new(
-                    params,
-                    exp.reactive.payoff_scale(&cond.payoff),
-                )),
+                Braitenberg::new(params, exp.reactive.payoff_scale(&cond.payoff)).into(),
                 Launch::FromStart,
             ),
             Model::TdLearning | Model::AdaptiveOnly => (
-                Box::new(ForwardOnly {
+                ForwardOnly {
                     forward: params.forward,
-                }),
+                }
+                .into(),
                 Launch::AimAtChoice,
             ),
         };
@@ -218,44 +216,78 @@ pub fn play_round<O: StepObserver>(
         agents[0].inhibitor.inhibition(actions[0]),
         agents[1].inhibitor.inhibition(actions[1]),
     ];
-    let sensing = [
-        agents[0].controller.uses_sensors(),
-        agents[1].controller.uses_sensors(),
+    let reads = [
+        agents[0].controller.reads(inhibition[0]),
+        agents[1].controller.reads(inhibition[1]),
     ];
     obs.round_start(layout, actions, &poses);
-    for step in 1..=world.max_steps {
-        let mut cmds = [Default::default(); 2];
-        for i in 0..2 {
-            let percept = if sensing[i] {
-                sense(
-                    &poses[i],
-                    layout.high,
-                    layout.low,
-                    poses[1 - i].position,
-                    &world.sensors,
-                    noise_rng,
-                )
-            } else {
-                Default::default()
-            };
-            cmds[i] = agents[i].controller.wheels(&percept, inhibition[i]);
+    let steps = Steps {
+        world,
+        layout,
+        inhibition,
+        reads,
+    };
+    // Two Braitenberg agents (every dynamic condition) get a loop with the controller inlined.
+    match (&agents[0].controller, &agents[1].controller) {
+        (Controller::Braitenberg(a), Controller::Braitenberg(b)) => {
+            steps.run([a, b], poses, noise_rng, obs)
         }
-        for i in 0..2 {
-            step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
-        }
-        let [a, b] = &mut poses;
-        resolve_contact(&mut a.position, &mut b.position, world.contact_distance);
-        obs.step(step, &poses);
-        if let Some(r) = judge(
-            [poses[0].position, poses[1].position],
-            layout,
-            &world.arena,
-            &world.payoffs,
-        ) {
-            return (r, step);
-        }
+        (a, b) => steps.run([a, b], poses, noise_rng, obs),
     }
-    (Resolution::tie(true), world.max_steps)
+}
+
+/// What the steps of one round share.
+struct Steps<'a> {
+    world: &'a World,
+    layout: &'a Layout,
+    inhibition: [Inhibition; 2],
+    reads: [Reads; 2],
+}
+
+impl Steps<'_> {
+    /// Step the two bodies until the rules end the round or time runs out.
+    #[inline(always)]
+    fn run<C: ReactiveController, O: StepObserver>(
+        &self,
+        controllers: [&C; 2],
+        mut poses: [Pose; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let (world, layout) = (self.world, self.layout);
+        for step in 1..=world.max_steps {
+            let mut cmds = [Default::default(); 2];
+            for i in 0..2 {
+                let percept = if self.reads[i].any() {
+                    sense(
+                        &poses[i],
+                        [layout.high, layout.low, poses[1 - i].position],
+                        self.reads[i],
+                        &world.sensors,
+                        noise_rng,
+                    )
+                } else {
+                    Default::default()
+                };
+                cmds[i] = controllers[i].wheels(&percept, self.inhibition[i]);
+            }
+            for i in 0..2 {
+                step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
+            }
+            let [a, b] = &mut poses;
+            resolve_contact(&mut a.position, &mut b.position, world.contact_distance);
+            obs.step(step, &poses);
+            if let Some(r) = judge(
+                [poses[0].position, poses[1].position],
+                layout,
+                &world.arena,
+                &world.payoffs,
+            ) {
+                return (r, step);
+            }
+        }
+        (Resolution::tie(true), world.max_steps)
+    }
 }
 
 /// One counted round of a dyad.

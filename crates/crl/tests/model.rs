@@ -7,9 +7,9 @@ use crl::registry::Registry;
 use crl::seed::SimRng;
 use crl::sim::{StepObserver, World, build_agents, play_round, simulate_dyad};
 use crl_adaptive::Action;
-use crl_body::{Percept, Pose, SensorParams, sense};
+use crl_body::{Percept, Pose, Reads, SensorParams, sense};
 use crl_game::{Layout, Location, matrix_game};
-use crl_reactive::{Braitenberg, Inhibition, Preset, ReactiveController};
+use crl_reactive::{Braitenberg, Controller, Inhibition, Preset, ReactiveController};
 use glam::DVec2;
 use rand::SeedableRng;
 
@@ -107,7 +107,7 @@ fn avoidance_turns_away_from_an_agent_ahead_on_the_left() {
     let far = DVec2::new(1e3, 1e3);
     let other = DVec2::new(1.5, 0.6);
     let mut rng = SimRng::seed_from_u64(0);
-    let p: Percept = sense(&pose, far, far, other, &quiet, &mut rng);
+    let p: Percept = sense(&pose, [far, far, other], Reads::ALL, &quiet, &mut rng);
     assert!(p.agent.left > p.agent.right);
     for preset in [Preset::Ref2017, Preset::PaperLinear] {
         let b = Braitenberg::new(preset.params(), 4.0);
@@ -222,6 +222,28 @@ impl StepObserver for Hasher {
 }
 
 #[test]
+fn the_inlined_braitenberg_loop_equals_the_generic_one() {
+    // Two Braitenberg agents run a loop specialised for them; the same controllers behind
+    // `Controller::Custom` run the generic one. Both must give the same dyad, bit for bit.
+    let exp = paper();
+    let c = cond(&exp, "low-dynamic");
+    let world = World::new(&exp, &c);
+    let reg = Registry::builtin();
+    let fast = build_agents(&exp, &c, &reg).unwrap();
+    let mut generic = build_agents(&exp, &c, &reg).unwrap();
+    for a in &mut generic {
+        let Controller::Braitenberg(b) = a.controller else {
+            panic!("a dynamic condition builds Braitenberg agents");
+        };
+        a.controller = Controller::Custom(Box::new(b));
+    }
+    let seed = crl::seed::dyad_seed(1, "low-dynamic", 3);
+    let a = simulate_dyad(&world, fast, 30, 3, seed, &mut ());
+    let b = simulate_dyad(&world, generic, 30, 3, seed, &mut ());
+    assert_eq!(a, b);
+}
+
+#[test]
 fn golden_trajectory_hash() {
     // A change to this hash means every trajectory changed: update it only for a deliberate,
     // documented change of the model or of the random streams.
@@ -246,7 +268,7 @@ fn golden_trajectory_hash() {
     assert_eq!((h.0, h.1), GOLDEN, "rounds: {summary:?}");
 }
 
-const GOLDEN: (u64, u64) = (9543968681596773279, 2999);
+const GOLDEN: (u64, u64) = (17515643370348864475, 3609);
 
 #[test]
 fn halving_dt_leaves_the_dynamic_metrics_within_their_standard_errors() {

@@ -11,7 +11,7 @@
 //! This crate knows nothing of learning, actions, payoffs or rounds: it never depends on the
 //! adaptive layer. What to inhibit is decided elsewhere (the inhibitor bridge).
 
-use crl_body::{Percept, SensorPair, WheelCommand};
+use crl_body::{Percept, Reads, SensorPair, WheelCommand};
 use serde::{Deserialize, Serialize};
 
 /// Which reactive behaviours are switched off for the current round. `true` means inhibited.
@@ -33,10 +33,12 @@ pub trait ReactiveController: Send + Sync {
     /// Wheel commands for this step's percept under the round's inhibition.
     fn wheels(&self, percept: &Percept, inhibition: Inhibition) -> WheelCommand;
 
-    /// Whether this controller reads the sensors at all. A controller that does not lets the
-    /// simulator skip sensing (and its noise draws) entirely.
-    fn uses_sensors(&self) -> bool {
-        true
+    /// Which sensor pairs [`wheels`](Self::wheels) reads under `inhibition`. The simulator
+    /// computes (and draws noise for) only these; the others arrive as 0. The default, all six,
+    /// is always correct; naming fewer saves their work. It must not claim fewer than `wheels`
+    /// reads.
+    fn reads(&self, _inhibition: Inhibition) -> Reads {
+        Reads::ALL
     }
 }
 
@@ -55,8 +57,56 @@ impl ReactiveController for ForwardOnly {
             right: self.forward,
         }
     }
-    fn uses_sensors(&self) -> bool {
-        false
+    fn reads(&self, _: Inhibition) -> Reads {
+        Reads::NONE
+    }
+}
+
+/// A reactive layer chosen at run time: the built-in controllers by value, so that the
+/// simulator's step loop can inline them (`crl::sim` runs a loop specialised for two
+/// [`Braitenberg`] agents), and any other [`ReactiveController`] boxed.
+pub enum Controller {
+    /// The Braitenberg layer.
+    Braitenberg(Braitenberg),
+    /// The reactive layer switched off.
+    ForwardOnly(ForwardOnly),
+    /// Any other controller.
+    Custom(Box<dyn ReactiveController>),
+}
+
+impl ReactiveController for Controller {
+    #[inline]
+    fn wheels(&self, percept: &Percept, inhibition: Inhibition) -> WheelCommand {
+        match self {
+            Controller::Braitenberg(c) => c.wheels(percept, inhibition),
+            Controller::ForwardOnly(c) => c.wheels(percept, inhibition),
+            Controller::Custom(c) => c.wheels(percept, inhibition),
+        }
+    }
+    fn reads(&self, inhibition: Inhibition) -> Reads {
+        match self {
+            Controller::Braitenberg(c) => c.reads(inhibition),
+            Controller::ForwardOnly(c) => c.reads(inhibition),
+            Controller::Custom(c) => c.reads(inhibition),
+        }
+    }
+}
+
+impl From<Braitenberg> for Controller {
+    fn from(c: Braitenberg) -> Self {
+        Controller::Braitenberg(c)
+    }
+}
+
+impl From<ForwardOnly> for Controller {
+    fn from(c: ForwardOnly) -> Self {
+        Controller::ForwardOnly(c)
+    }
+}
+
+impl From<Box<dyn ReactiveController>> for Controller {
+    fn from(c: Box<dyn ReactiveController>) -> Self {
+        Controller::Custom(c)
     }
 }
 
@@ -97,11 +147,12 @@ pub struct BehaviourParams {
 }
 
 impl BehaviourParams {
-    #[inline]
-    fn g(&self, c: f64, s: f64) -> f64 {
+    /// `[g(s.left), g(s.right)]`, both lanes at once.
+    #[inline(always)]
+    fn g2(&self, c: f64, s: SensorPair) -> [f64; 2] {
         match self.transfer {
-            Transfer::Linear => c * s,
-            Transfer::Exp => c * fast_exp(self.k * s),
+            Transfer::Linear => [c * s.left, c * s.right],
+            Transfer::Exp => fast_exp2([self.k * s.left, self.k * s.right]).map(|e| c * e),
         }
     }
 }
@@ -116,11 +167,31 @@ pub fn fast_exp(x: f64) -> f64 {
     if x.is_nan() || x.abs() >= 700.0 {
         return x.exp();
     }
+    exp_core(x)
+}
+
+/// `[e^a, e^b]` by [`fast_exp`]'s method, written lane by lane so that the compiler evaluates the
+/// two in one pair of SIMD lanes; bit for bit equal to `[fast_exp(a), fast_exp(b)]`.
+#[inline(always)]
+pub fn fast_exp2(x: [f64; 2]) -> [f64; 2] {
+    // `!(|v| < 700)` is also true for NaN.
+    if !((x[0].abs() < 700.0) & (x[1].abs() < 700.0)) {
+        return [fast_exp(x[0]), fast_exp(x[1])];
+    }
+    [exp_core(x[0]), exp_core(x[1])]
+}
+
+/// The reduction and polynomial of [`fast_exp`] for `|x| < 700`, branch-free.
+#[inline(always)]
+fn exp_core(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    // Round to nearest by the 1.5 * 2^52 trick: exact for |x log2 e| < 2^51.
+    // Round to nearest by the 1.5 * 2^52 trick: exact for |x log2 e| < 2^51. The low bits of
+    // `shifted` then hold n, so 2^n is built from them with integer adds and a shift (no
+    // float-to-int conversion).
     const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let n = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
+    let shifted = x * std::f64::consts::LOG2_E + SHIFT;
+    let n = shifted - SHIFT;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     let r2 = r * r;
     let r4 = r2 * r2;
@@ -133,7 +204,8 @@ pub fn fast_exp(x: f64) -> f64 {
     let p89 = c(8) + c(9) * r;
     let pab = c(10) + c(11) * r;
     let p = (p01 + r2 * p23) + r4 * (p45 + r2 * p67) + r8 * (p89 + r2 * pab);
-    p * f64::from_bits(((n as i64 + 1023) as u64) << 52)
+    let n_bits = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
+    p * f64::from_bits(n_bits.wrapping_add(1023) << 52)
 }
 
 /// `1 / k!` for `k = 0..=11`.
@@ -259,24 +331,31 @@ impl Braitenberg {
     }
 
     /// Seeking: crossed excitatory, direct inhibitory. Returns `(dl, dr)` differential terms.
-    #[inline]
+    #[inline(always)]
     fn seek(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
-        let gl = b.g(c, s.left);
-        let gr = b.g(c, s.right);
+        let [gl, gr] = b.g2(c, s);
         (gr - gl, gl - gr)
     }
 
     /// Avoidance: direct excitatory, crossed inhibitory.
-    #[inline]
+    #[inline(always)]
     fn avoid(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
-        let gl = b.g(c, s.left);
-        let gr = b.g(c, s.right);
+        let [gl, gr] = b.g2(c, s);
         (gl - gr, gr - gl)
     }
 }
 
 impl ReactiveController for Braitenberg {
-    #[inline]
+    /// An inhibited behaviour's sensor pair is not read.
+    fn reads(&self, inh: Inhibition) -> Reads {
+        Reads {
+            high: !inh.seek_high,
+            low: !inh.seek_low,
+            agent: !inh.avoid,
+        }
+    }
+
+    #[inline(always)]
     fn wheels(&self, p: &Percept, inh: Inhibition) -> WheelCommand {
         let (mut dl, mut dr) = (0.0, 0.0);
         if !inh.seek_high {
@@ -298,8 +377,8 @@ impl ReactiveController for Braitenberg {
         match self.params.combine {
             // mean over the three behaviours of (f + d_i) = f + sum(d_i) / 3
             Combine::Mean => WheelCommand {
-                left: f + dl / 3.0,
-                right: f + dr / 3.0,
+                left: f + dl * (1.0 / 3.0),
+                right: f + dr * (1.0 / 3.0),
             },
             Combine::Sum => WheelCommand {
                 left: f + dl,
@@ -371,6 +450,30 @@ mod tests {
         };
         let w = b.wheels(&p, inh);
         close(w.left, (0.3 + left[1] + left[2]) / 3.0);
+    }
+
+    #[test]
+    fn wheels_do_not_depend_on_the_pairs_it_does_not_read() {
+        let b = Braitenberg::new(Preset::Ref2017.params(), 4.0);
+        let p = Percept {
+            high: pair(0.5, 0.2),
+            low: pair(0.1, 0.3),
+            agent: pair(0.4, 0.0),
+        };
+        for bits in 0..8u8 {
+            let inh = Inhibition {
+                seek_high: bits & 1 != 0,
+                seek_low: bits & 2 != 0,
+                avoid: bits & 4 != 0,
+            };
+            let r = b.reads(inh);
+            let blanked = Percept {
+                high: if r.high { p.high } else { pair(9.0, -9.0) },
+                low: if r.low { p.low } else { pair(9.0, -9.0) },
+                agent: if r.agent { p.agent } else { pair(9.0, -9.0) },
+            };
+            assert_eq!(b.wheels(&p, inh), b.wheels(&blanked, inh), "{inh:?}");
+        }
     }
 
     #[test]
