@@ -82,27 +82,19 @@ impl Default for DriveParams {
 ///
 /// Midpoint integration: turn half the step's rotation, translate the full step along the new
 /// heading, turn the other half. For a constant command this follows the arc to second order; with
-/// `m_l == m_r` it is a straight line. The heading is renormalised every step so that
+/// `m_l == m_r` it is an exact straight line. The heading is renormalised every step so that
 /// rounding never lets it drift off the unit circle: the rotation keeps its length within a few
 /// ulps of 1, so one Newton step for `1/|h|`, `h (3 - |h|^2) / 2`, restores it to rounding
 /// without a square root or a division.
 #[inline]
 pub fn step_drive(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64) {
-    let a = half_turn(cmd, p, dt);
-    drive_with(pose, cmd, p, dt, small_sin_cos(a));
-}
-
-/// Half the step's rotation, `omega dt / 2`.
-#[inline(always)]
-fn half_turn(cmd: WheelCommand, p: &DriveParams, dt: f64) -> f64 {
-    0.5 * (p.k_w * (cmd.right - cmd.left)) * dt
-}
-
-/// The midpoint step given `(sin, cos)` of the half turn. A straight command (`sin = 0`,
-/// `cos = 1`) moves along the heading and leaves it as it is up to the renormalisation.
-#[inline(always)]
-fn drive_with(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64, (s, c): (f64, f64)) {
     let v = p.k_v * (cmd.left + cmd.right);
+    let omega = p.k_w * (cmd.right - cmd.left);
+    if omega == 0.0 {
+        pose.position += pose.heading * (v * dt);
+        return;
+    }
+    let (s, c) = small_sin_cos(0.5 * omega * dt);
     let rot = DVec2::new(c, s);
     let mid = rot.rotate(pose.heading);
     pose.position += mid * (v * dt);

@@ -228,7 +228,25 @@ impl Resolution {
 /// - One reacher: a tie if the other is within the tie radius of the same spot; otherwise the
 ///   reacher gets its spot's payoff and the other the other spot's.
 /// - Both reach different spots in the same step: each gets its own. The same spot: a tie.
+#[inline]
 pub fn judge(
+    pos: [DVec2; 2],
+    layout: &Layout,
+    arena: &Arena,
+    payoffs: &Payoffs,
+) -> Option<Resolution> {
+    // Every step but the last of a round: no one is within reach of either spot.
+    let r2 = arena.reach_radius * arena.reach_radius;
+    let near =
+        |p: DVec2| (p.distance_squared(arena.top) <= r2) | (p.distance_squared(arena.bottom) <= r2);
+    if !(near(pos[0]) | near(pos[1])) {
+        return None;
+    }
+    judge_reached(pos, layout, arena, payoffs)
+}
+
+/// [`judge`] once someone is within reach.
+fn judge_reached(
     pos: [DVec2; 2],
     layout: &Layout,
     arena: &Arena,

@@ -75,7 +75,7 @@ pub enum Controller {
 }
 
 impl ReactiveController for Controller {
-    #[inline]
+    #[inline(always)]
     fn wheels(&self, percept: &Percept, inhibition: Inhibition) -> WheelCommand {
         match self {
             Controller::Braitenberg(c) => c.wheels(percept, inhibition),
@@ -174,8 +174,9 @@ pub fn fast_exp(x: f64) -> f64 {
 /// two in one pair of SIMD lanes; bit for bit equal to `[fast_exp(a), fast_exp(b)]`.
 #[inline(always)]
 pub fn fast_exp2(x: [f64; 2]) -> [f64; 2] {
-    // `!(|v| < 700)` is also true for NaN.
-    if !((x[0].abs() < 700.0) & (x[1].abs() < 700.0)) {
+    // |v| >= 700 or NaN, on the bits: the magnitude bits order like the numbers, NaN above all.
+    let big = |v: f64| (v.to_bits() & !(1u64 << 63)) >= 700f64.to_bits();
+    if big(x[0]) | big(x[1]) {
         return [fast_exp(x[0]), fast_exp(x[1])];
     }
     [exp_core(x[0]), exp_core(x[1])]
