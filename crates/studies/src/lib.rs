@@ -373,7 +373,16 @@ pub fn conventions(
         ),
         &opts.out.join("conventions.svg"),
     )?;
+    for &d in dyads {
+        let page = opts.out.join(replay_page(condition, d));
+        crl::replay::write_replay(&opts.out, condition, d, &page).map_err(StudyError::Other)?;
+    }
     Ok(summary)
+}
+
+/// The file name of the replay page `conventions` writes for a dyad.
+pub fn replay_page(condition: &str, dyad: u32) -> String {
+    format!("replay-{condition}-dyad{dyad}.html")
 }
 
 /// A row of `rounds.csv` as the studies read it back.

@@ -180,6 +180,14 @@ fn conventions_of_chosen_dyads() {
         ],
     );
     assert!(o.out.join("trajectories/high-dynamic-dyad2.csv").exists());
+    // One replay page per chosen dyad, the page `crl replay` makes of the same results.
+    for d in [0, 2] {
+        let page = o.out.join(crl_studies::replay_page("high-dynamic", d));
+        let own = o.out.join(format!("check-{d}.html"));
+        crl::replay::write_replay(&o.out, "high-dynamic", d, &own).unwrap();
+        let read = |p: &Path| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert_eq!(read(&page), read(&own), "{}", page.display());
+    }
     assert!(
         !o.out.join("trajectories/high-dynamic-dyad1.csv").exists(),
         "only chosen dyads are recorded"
