@@ -181,19 +181,6 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// The odd polynomial of [`fast_atan2`]: `atan t = t P(t^2)` on `[0, 1]`.
-const ATAN_C: [f64; 9] = [
-    0.9999999055457105,
-    -0.333326578525958,
-    0.19986537489138684,
-    -0.1416433337508705,
-    0.10507319786920057,
-    -0.07247950662104494,
-    0.03989956003880088,
-    -0.014458697067324444,
-    0.002468246624679835,
-];
-
 /// `atan2(y, x)` to within 1e-8 rad, without a libm call.
 ///
 /// Range reduction to `[0, 1]` and an odd least-squares polynomial of degree 17 fitted on
@@ -204,9 +191,19 @@ const ATAN_C: [f64; 9] = [
 #[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
-    const C: [f64; 9] = ATAN_C;
+    const C: [f64; 9] = [
+        0.9999999055457105,
+        -0.333326578525958,
+        0.19986537489138684,
+        -0.1416433337508705,
+        0.10507319786920057,
+        -0.07247950662104494,
+        0.03989956003880088,
+        -0.014458697067324444,
+        0.002468246624679835,
+    ];
     let (ax, ay) = (x.abs(), y.abs());
-    // Branch-free (selects), so that two calls side by side become one pair of SIMD lanes.
+    // Selects rather than branches: fewer instructions in the step loop (docs/performance.md).
     let swap = ay > ax;
     let num = if swap { ax } else { ay };
     let den = if swap { ay } else { ax };
@@ -328,6 +325,9 @@ impl Reads {
 /// the reading is not clipped at 0 (our choice, `docs/model.md`): the noise stays unbiased.
 /// Draw order is fixed (high l/r, low l/r, agent l/r, skipping the pairs not read) so a seed
 /// gives one trajectory. Pairs not read are 0 and take no draws.
+///
+/// Always inlined: left to the compiler, whether the step loop inlines it (and the sampler in
+/// it) changed with unrelated edits, by a tenth of a step's instructions.
 #[inline(always)]
 pub fn sense(
     pose: &Pose,

@@ -414,6 +414,37 @@ mod tests {
     }
 
     #[test]
+    fn fast_exp2_is_fast_exp_lane_by_lane() {
+        let xs = [
+            -800.0,
+            -700.0,
+            -699.9,
+            -3.3,
+            -0.0,
+            0.0,
+            1e-300,
+            0.25,
+            4.4,
+            699.9,
+            700.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let bits = |v: [f64; 2]| v.map(f64::to_bits);
+        for &a in &xs {
+            for &b in &xs {
+                let want = [fast_exp(a), fast_exp(b)];
+                assert_eq!(bits(fast_exp2([a, b])), bits(want), "{a} {b}");
+            }
+        }
+        for i in -5000..5000 {
+            let (a, b) = (i as f64 * 0.0137, i as f64 * -0.0071);
+            assert_eq!(bits(fast_exp2([a, b])), bits([fast_exp(a), fast_exp(b)]));
+        }
+    }
+
+    #[test]
     fn paper_linear_is_the_printed_equations() {
         let b = Braitenberg::new(Preset::PaperLinear.params(), 4.0);
         let p = Percept {
