@@ -229,16 +229,9 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
 /// (`1/k!`), so no division is left in the step (divisions were a tenth of a step's time).
 #[inline]
 pub fn small_sin_cos(a: f64) -> (f64, f64) {
-    if a.abs() < 0.25 {
-        taylor_sin_cos(a)
-    } else {
-        a.sin_cos()
+    if a.abs() >= 0.25 {
+        return a.sin_cos();
     }
-}
-
-/// The series of [`small_sin_cos`].
-#[inline(always)]
-fn taylor_sin_cos(a: f64) -> (f64, f64) {
     const S: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
     const C: [f64; 5] = [
         -1.0 / 2.0,
@@ -272,14 +265,8 @@ fn pair_reading(pose: &Pose, emitter: DVec2, alpha: f64, range: f64, inv_range: 
     if d2 >= range * range {
         return SensorPair::default();
     }
-    in_range_reading(pose.heading, w, d2, alpha, inv_range)
-}
-
-/// The reading of a pair for an emitter at offset `w` (squared length `d2`) from a body with
-/// heading `h`, assuming it is in range.
-#[inline(always)]
-fn in_range_reading(h: DVec2, w: DVec2, d2: f64, alpha: f64, inv_range: f64) -> SensorPair {
     let d = d2.sqrt();
+    let h = pose.heading;
     let bearing = fast_atan2(h.perp_dot(w), h.dot(w));
     SensorPair {
         left: activation_inv(d, wrap_angle(bearing - alpha), inv_range),

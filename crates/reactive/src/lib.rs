@@ -164,19 +164,24 @@ impl BehaviourParams {
 /// it defers to `f64::exp`.
 #[inline]
 pub fn fast_exp(x: f64) -> f64 {
-    if x.is_nan() || x.abs() >= 700.0 {
+    if outside_core(x) {
         return x.exp();
     }
     exp_core(x)
+}
+
+/// `|x| >= 700` or NaN: where [`fast_exp`] defers to libm. Decided on the bits: the magnitude
+/// bits order like the numbers, and NaN lies above them all.
+#[inline(always)]
+fn outside_core(x: f64) -> bool {
+    (x.to_bits() & !(1u64 << 63)) >= 700f64.to_bits()
 }
 
 /// `[e^a, e^b]` by [`fast_exp`]'s method, written lane by lane so that the compiler evaluates the
 /// two in one pair of SIMD lanes; bit for bit equal to `[fast_exp(a), fast_exp(b)]`.
 #[inline(always)]
 pub fn fast_exp2(x: [f64; 2]) -> [f64; 2] {
-    // |v| >= 700 or NaN, on the bits: the magnitude bits order like the numbers, NaN above all.
-    let big = |v: f64| (v.to_bits() & !(1u64 << 63)) >= 700f64.to_bits();
-    if big(x[0]) | big(x[1]) {
+    if outside_core(x[0]) | outside_core(x[1]) {
         return [fast_exp(x[0]), fast_exp(x[1])];
     }
     [exp_core(x[0]), exp_core(x[1])]
