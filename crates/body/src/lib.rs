@@ -12,6 +12,8 @@ use glam::DVec2;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
+pub mod lanes;
+
 /// The random number generator every stochastic part of the toolkit takes by injection.
 pub type SimRng = rand_pcg::Pcg64Mcg;
 
@@ -94,7 +96,12 @@ pub fn step_drive(pose: &mut Pose, cmd: WheelCommand, p: &DriveParams, dt: f64) 
         pose.position += pose.heading * (v * dt);
         return;
     }
-    let (s, c) = small_sin_cos(0.5 * omega * dt);
+    turn_and_move(pose, v, dt, small_sin_cos(0.5 * omega * dt));
+}
+
+/// The turning step of [`step_drive`] given `(sin, cos)` of half the step's rotation.
+#[inline(always)]
+fn turn_and_move(pose: &mut Pose, v: f64, dt: f64, (s, c): (f64, f64)) {
     let rot = DVec2::new(c, s);
     let mid = rot.rotate(pose.heading);
     pose.position += mid * (v * dt);
@@ -232,6 +239,12 @@ pub fn small_sin_cos(a: f64) -> (f64, f64) {
     if a.abs() >= 0.25 {
         return a.sin_cos();
     }
+    sin_cos_series(a)
+}
+
+/// The series of [`small_sin_cos`], for `|a| < 0.25`.
+#[inline(always)]
+fn sin_cos_series(a: f64) -> (f64, f64) {
     const S: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
     const C: [f64; 5] = [
         -1.0 / 2.0,
@@ -265,8 +278,14 @@ fn pair_reading(pose: &Pose, emitter: DVec2, alpha: f64, range: f64, inv_range: 
     if d2 >= range * range {
         return SensorPair::default();
     }
+    in_range_reading(pose.heading, w, d2, alpha, inv_range)
+}
+
+/// [`pair_reading`] for an emitter at offset `w` (squared length `d2`, within range) from a body
+/// with heading `h`.
+#[inline(always)]
+fn in_range_reading(h: DVec2, w: DVec2, d2: f64, alpha: f64, inv_range: f64) -> SensorPair {
     let d = d2.sqrt();
-    let h = pose.heading;
     let bearing = fast_atan2(h.perp_dot(w), h.dot(w));
     SensorPair {
         left: activation_inv(d, wrap_angle(bearing - alpha), inv_range),
@@ -348,18 +367,39 @@ pub fn sense(
 /// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r.
 #[inline(always)]
 fn add_noise(mut x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
-    let mut noisy = |read: bool, s: &mut SensorPair, sigma: f64| {
+    let n = noise_terms(reads, p, rng);
+    let add = |read: bool, s: &mut SensorPair, n: SensorPair| {
+        if read {
+            s.left += n.left;
+            s.right += n.right;
+        }
+    };
+    add(reads.high, &mut x.high, n.high);
+    add(reads.low, &mut x.low, n.low);
+    add(reads.agent, &mut x.agent, n.agent);
+    x
+}
+
+/// The noise [`sense`] adds to each read sensor, `sigma * n` with `n` standard normal, drawn in
+/// the order high l/r, low l/r, agent l/r; 0 for the pairs not read (which take no draws).
+#[inline(always)]
+pub fn noise_terms(reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
+    let mut draw = |read: bool, sigma: f64| {
         if read {
             let nl: f64 = rng.sample(StandardNormal);
             let nr: f64 = rng.sample(StandardNormal);
-            s.left += sigma * nl;
-            s.right += sigma * nr;
+            SensorPair {
+                left: sigma * nl,
+                right: sigma * nr,
+            }
+        } else {
+            SensorPair::default()
         }
     };
-    noisy(reads.high, &mut x.high, p.spot_noise);
-    noisy(reads.low, &mut x.low, p.spot_noise);
-    noisy(reads.agent, &mut x.agent, p.agent_noise);
-    x
+    let high = draw(reads.high, p.spot_noise);
+    let low = draw(reads.low, p.spot_noise);
+    let agent = draw(reads.agent, p.agent_noise);
+    Percept { high, low, agent }
 }
 
 /// Separate two discs whose centres are closer than `min_distance` (the sum of their radii).
@@ -374,12 +414,18 @@ pub fn resolve_contact(a: &mut DVec2, b: &mut DVec2, min_distance: f64) -> bool 
     if dist2 >= min_distance * min_distance {
         return false;
     }
+    (*a, *b) = separated(*a, *b, d, dist2, min_distance);
+    true
+}
+
+/// The positions [`resolve_contact`] moves two overlapping centres to (`d = b - a`, `dist2` its
+/// squared length).
+#[inline(always)]
+fn separated(a: DVec2, b: DVec2, d: DVec2, dist2: f64, min_distance: f64) -> (DVec2, DVec2) {
     let dist = dist2.sqrt();
     let n = if dist > 0.0 { d / dist } else { DVec2::X };
     let push = 0.5 * (min_distance - dist);
-    *a -= n * push;
-    *b += n * push;
-    true
+    (a - n * push, b + n * push)
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crl::lanes::{Isa, simulate_dyads_on};
 use crl::sim::{World, build_agents, simulate_dyad};
 use crl::{Experiment, Registry};
 use crl_body::{
@@ -110,8 +111,8 @@ fn rules_no_reach(bencher: Bencher) {
     bencher.bench_local(|| judge(black_box(pos), &layout, &arena, &payoffs));
 }
 
-/// Whole high-dynamic dyads of the paper (50 rounds, learning included), counted per
-/// agent-step: the quantity `cargo xtask bench` reports as `agent_steps_per_sec`.
+/// Whole high-dynamic dyads of the paper (50 rounds, learning included) one at a time, counted
+/// per agent-step.
 #[divan::bench(args = [0, 1, 2])]
 fn dyad_per_agent_step(bencher: Bencher, dyad: u32) {
     let exp = paper();
@@ -130,4 +131,43 @@ fn dyad_per_agent_step(bencher: Bencher, dyad: u32) {
     };
     let steps: u64 = run().rounds.iter().map(|r| u64::from(r.steps)).sum();
     bencher.counter(ItemsCount::new(2 * steps)).bench_local(run);
+}
+
+/// 64 high-dynamic dyads of the paper side by side (`crl::lanes`, as `crl run` runs them),
+/// counted per agent-step: the quantity `cargo xtask bench` reports as `agent_steps_per_sec`.
+/// One run per build of the loop ([`Isa`]); a build the processor lacks runs the baseline.
+#[divan::bench(args = ["baseline", "avx2", "avx512f"])]
+fn dyads_side_by_side_per_agent_step(bencher: Bencher, isa: &str) {
+    let isa = *Isa::ALL
+        .iter()
+        .find(|i| i.as_str() == isa)
+        .expect("a build's name");
+    let exp = paper();
+    let cond = exp
+        .conditions
+        .iter()
+        .find(|c| c.name == "high-dynamic")
+        .expect("paper.toml has high-dynamic")
+        .clone();
+    let world = World::new(&exp, &cond);
+    let registry = Registry::builtin();
+    let dyads: Vec<(u32, u64)> = (0..64)
+        .map(|d| {
+            (
+                d,
+                crl::seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+            )
+        })
+        .collect();
+    let mut make = |_: u32| build_agents(&exp, &cond, &registry).expect("built-in learners");
+    let steps: u64 = dyads
+        .iter()
+        .map(|&(d, s)| {
+            let r = simulate_dyad(&world, make(d), cond.rounds, d, s, &mut ());
+            r.rounds.iter().map(|r| u64::from(r.steps)).sum::<u64>()
+        })
+        .sum();
+    bencher
+        .counter(ItemsCount::new(2 * steps))
+        .bench_local(|| simulate_dyads_on(isa, &world, &dyads, cond.rounds, &mut make));
 }

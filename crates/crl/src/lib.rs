@@ -11,6 +11,7 @@
 pub mod config;
 pub mod conformance;
 pub mod humans;
+pub mod lanes;
 pub mod registry;
 pub mod replay;
 pub mod results;

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::config::{ConditionSection, Experiment};
+use crate::lanes::{LANES, simulate_dyads};
 use crate::registry::Registry;
 use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
 use crate::seed;
@@ -487,25 +488,31 @@ fn run_condition(
     let mut start = dyads.start;
     while start < dyads.end {
         let end = dyads.end.min(start.saturating_add(batch));
-        let results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
-            (start..end)
+        let seed_of = |d: u32| seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
+        let make = |_: u32| build_agents(exp, cond, registry).expect("checked before the run");
+        // Recorded dyads one by one with their recorder; the others side by side in chunks.
+        let plain: Vec<(u32, u64)> = (start..end)
+            .filter(|d| !recorded(*d))
+            .map(|d| (d, seed_of(d)))
+            .collect();
+        let chunk = lane_chunk(plain.len(), pool.current_num_threads());
+        let mut results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
+            let side_by_side = plain.par_chunks(chunk).flat_map_iter(|c| {
+                simulate_dyads(&world, c, cond.rounds, &mut { make })
+                    .into_iter()
+                    .map(|r| (r, None))
+            });
+            let one_by_one = (start..end)
                 .into_par_iter()
+                .filter(|d| recorded(*d))
                 .map(|d| {
-                    let agents = build_agents(exp, cond, registry).expect("checked before the run");
-                    let s = seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
-                    if recorded(d) {
-                        let mut rec = TrajectoryRecorder::default();
-                        let r = simulate_dyad(&world, agents, cond.rounds, d, s, &mut rec);
-                        (r, Some(rec))
-                    } else {
-                        (
-                            simulate_dyad(&world, agents, cond.rounds, d, s, &mut ()),
-                            None,
-                        )
-                    }
-                })
-                .collect()
+                    let mut rec = TrajectoryRecorder::default();
+                    let r = simulate_dyad(&world, make(d), cond.rounds, d, seed_of(d), &mut rec);
+                    (r, Some(rec))
+                });
+            side_by_side.chain(one_by_one).collect()
         });
+        results.sort_by_key(|(r, _)| r.dyad);
         for (d, rec) in &results {
             write_dyad(cond, d, w, &opts.out)?;
             if let Some(rec) = rec {
@@ -526,6 +533,13 @@ fn run_condition(
         start = end;
     }
     Ok(())
+}
+
+/// Dyads per side-by-side chunk: the dyads shared evenly over the threads, in chunks of at most
+/// 64 (a chunk's lanes empty only at its end) and at least one set of lanes. The chunking cannot
+/// change a record.
+fn lane_chunk(dyads: usize, threads: usize) -> usize {
+    dyads.div_ceil(threads.max(1)).clamp(LANES, 64)
 }
 
 /// Where the recorded trajectory of a dyad is written.

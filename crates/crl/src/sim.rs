@@ -195,44 +195,87 @@ pub fn play_round<O: StepObserver>(
     noise_rng: &mut SimRng,
     obs: &mut O,
 ) -> (Resolution, u32) {
-    let mut poses = world.starts;
-    for i in 0..2 {
-        if agents[i].launch == Launch::AimAtChoice {
-            let target = match actions[i] {
-                Action::GoHigh => layout.high,
-                Action::GoLow => layout.low,
-                Action::None => {
-                    if game_rng.random::<bool>() {
-                        world.arena.top
-                    } else {
-                        world.arena.bottom
+    let play = Play::new(world, agents, *layout, actions, game_rng);
+    obs.round_start(layout, actions, &play.poses);
+    play.run(world, agents, noise_rng, obs)
+}
+
+/// One play of a round, set up: the spots, the actions, the launch poses and what the layers
+/// above make of the actions.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Play {
+    pub(crate) layout: Layout,
+    pub(crate) actions: [Action; 2],
+    pub(crate) poses: [Pose; 2],
+    pub(crate) inhibition: [Inhibition; 2],
+    pub(crate) reads: [Reads; 2],
+}
+
+impl Play {
+    /// Launch the bodies (a ballistic launch at `none` draws its spot from `game_rng`) and turn
+    /// the actions into inhibition.
+    fn new(
+        world: &World,
+        agents: &[Agent; 2],
+        layout: Layout,
+        actions: [Action; 2],
+        game_rng: &mut SimRng,
+    ) -> Self {
+        let mut poses = world.starts;
+        for i in 0..2 {
+            if agents[i].launch == Launch::AimAtChoice {
+                let target = match actions[i] {
+                    Action::GoHigh => layout.high,
+                    Action::GoLow => layout.low,
+                    Action::None => {
+                        if game_rng.random::<bool>() {
+                            world.arena.top
+                        } else {
+                            world.arena.bottom
+                        }
                     }
-                }
-            };
-            poses[i] = Pose::facing(poses[i].position, target, poses[i].heading);
+                };
+                poses[i] = Pose::facing(poses[i].position, target, poses[i].heading);
+            }
+        }
+        let inhibition = [
+            agents[0].inhibitor.inhibition(actions[0]),
+            agents[1].inhibitor.inhibition(actions[1]),
+        ];
+        let reads = [
+            agents[0].controller.reads(inhibition[0]),
+            agents[1].controller.reads(inhibition[1]),
+        ];
+        Self {
+            layout,
+            actions,
+            poses,
+            inhibition,
+            reads,
         }
     }
-    let inhibition = [
-        agents[0].inhibitor.inhibition(actions[0]),
-        agents[1].inhibitor.inhibition(actions[1]),
-    ];
-    let reads = [
-        agents[0].controller.reads(inhibition[0]),
-        agents[1].controller.reads(inhibition[1]),
-    ];
-    obs.round_start(layout, actions, &poses);
-    let steps = Steps {
-        world,
-        layout,
-        inhibition,
-        reads,
-    };
-    // Two Braitenberg agents (every dynamic condition) get a loop with the controller inlined.
-    match (&agents[0].controller, &agents[1].controller) {
-        (Controller::Braitenberg(a), Controller::Braitenberg(b)) => {
-            steps.run([a, b], poses, noise_rng, obs)
+
+    /// Step the play to its end, one body pair at a time.
+    fn run<O: StepObserver>(
+        &self,
+        world: &World,
+        agents: &[Agent; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let steps = Steps {
+            world,
+            layout: &self.layout,
+            inhibition: self.inhibition,
+            reads: self.reads,
+        };
+        // Two Braitenberg agents (every dynamic condition) get a loop with the controller inlined.
+        match (&agents[0].controller, &agents[1].controller) {
+            (Controller::Braitenberg(a), Controller::Braitenberg(b)) => {
+                steps.run([a, b], self.poses, noise_rng, obs)
+            }
+            (a, b) => steps.run([a, b], self.poses, noise_rng, obs),
         }
-        (a, b) => steps.run([a, b], poses, noise_rng, obs),
     }
 }
 
@@ -364,82 +407,155 @@ fn own_state(r: &Resolution, player: usize) -> State {
 /// Play a dyad's rounds with fresh agents.
 pub fn simulate_dyad<O: StepObserver>(
     world: &World,
-    mut agents: [Agent; 2],
+    agents: [Agent; 2],
     rounds: u32,
     dyad: u32,
     dyad_seed: u64,
     obs: &mut O,
 ) -> DyadRecord {
-    let mut game = seed::rng(dyad_seed, Stream::Game);
-    let mut noise = seed::rng(dyad_seed, Stream::Noise);
-    let mut lrng = [
-        seed::rng(dyad_seed, Stream::Learner1),
-        seed::rng(dyad_seed, Stream::Learner2),
-    ];
-    let mut state = [State::Tie; 2];
-    let mut records = Vec::with_capacity(rounds as usize);
-    let mut history: Vec<[[[f64; 3]; 3]; 2]> = Vec::with_capacity(CONVERGENCE_WINDOW + 1);
-    for round in 1..=rounds {
-        let mut replays = 0;
-        let (layout, actions, res, steps) = loop {
-            let layout = Layout::draw(&world.arena, &mut game);
-            let actions = [
-                agents[0].learner.choose(state[0], &mut lrng[0]),
-                agents[1].learner.choose(state[1], &mut lrng[1]),
-            ];
-            let (res, steps) =
-                play_round(world, &agents, &layout, actions, &mut game, &mut noise, obs);
-            if res.timeout
-                && world.timeout_policy == TimeoutPolicy::Replay
-                && replays < world.max_replays
-            {
-                obs.round_end(round, false);
-                replays += 1;
-                continue;
-            }
-            obs.round_end(round, true);
-            break (layout, actions, res, steps);
-        };
+    let mut run = DyadRun::new(world, agents, rounds, dyad, dyad_seed);
+    while !run.done() {
+        let play = run.start_play();
+        obs.round_start(&play.layout, play.actions, &play.poses);
+        let (res, steps) = play.run(world, &run.agents, &mut run.noise, obs);
+        run.end_play(&play, res, steps, obs);
+    }
+    run.finish()
+}
+
+/// One dyad on its way through its rounds: everything between the plays (the spot draws, the
+/// choices, replays, learning, the records). The plays themselves are stepped by the caller,
+/// one dyad at a time ([`simulate_dyad`]) or many side by side (`crate::lanes`).
+pub(crate) struct DyadRun<'w> {
+    world: &'w World,
+    pub(crate) agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    seed: u64,
+    game: SimRng,
+    /// The sensor noise of both bodies.
+    pub(crate) noise: SimRng,
+    lrng: [SimRng; 2],
+    state: [State; 2],
+    records: Vec<RoundRecord>,
+    history: Vec<[[[f64; 3]; 3]; 2]>,
+    /// The round being played, 1-based.
+    round: u32,
+    replays: u32,
+}
+
+impl<'w> DyadRun<'w> {
+    pub(crate) fn new(
+        world: &'w World,
+        agents: [Agent; 2],
+        rounds: u32,
+        dyad: u32,
+        seed: u64,
+    ) -> Self {
+        Self {
+            world,
+            agents,
+            rounds,
+            dyad,
+            seed,
+            game: seed::rng(seed, Stream::Game),
+            noise: seed::rng(seed, Stream::Noise),
+            lrng: [
+                seed::rng(seed, Stream::Learner1),
+                seed::rng(seed, Stream::Learner2),
+            ],
+            state: [State::Tie; 2],
+            records: Vec::with_capacity(rounds as usize),
+            history: Vec::with_capacity(CONVERGENCE_WINDOW + 1),
+            round: 1,
+            replays: 0,
+        }
+    }
+
+    /// Whether every round has been played.
+    pub(crate) fn done(&self) -> bool {
+        self.round > self.rounds
+    }
+
+    /// Draw the spots, let both learners choose, and launch the next play.
+    pub(crate) fn start_play(&mut self) -> Play {
+        let layout = Layout::draw(&self.world.arena, &mut self.game);
+        let actions = [
+            self.agents[0]
+                .learner
+                .choose(self.state[0], &mut self.lrng[0]),
+            self.agents[1]
+                .learner
+                .choose(self.state[1], &mut self.lrng[1]),
+        ];
+        Play::new(self.world, &self.agents, layout, actions, &mut self.game)
+    }
+
+    /// Take the end of a play: replay it (timeout policy `replay`) or count the round, let both
+    /// learners learn from it and record it.
+    pub(crate) fn end_play<O: StepObserver>(
+        &mut self,
+        play: &Play,
+        res: Resolution,
+        steps: u32,
+        obs: &mut O,
+    ) {
+        let world = self.world;
+        if res.timeout
+            && world.timeout_policy == TimeoutPolicy::Replay
+            && self.replays < world.max_replays
+        {
+            obs.round_end(self.round, false);
+            self.replays += 1;
+            return;
+        }
+        obs.round_end(self.round, true);
         let next = [own_state(&res, 0), own_state(&res, 1)];
-        for i in 0..2 {
-            agents[i].learner.learn(&Transition {
-                prev: state[i],
-                action: actions[i],
+        for (i, agent) in self.agents.iter_mut().enumerate() {
+            agent.learner.learn(&Transition {
+                prev: self.state[i],
+                action: play.actions[i],
                 payoff: res.payoffs[i],
                 next: next[i],
             });
         }
-        records.push(RoundRecord {
-            round,
-            high_at: layout.high_at,
-            actions,
-            states: state,
+        self.records.push(RoundRecord {
+            round: self.round,
+            high_at: play.layout.high_at,
+            actions: play.actions,
+            states: self.state,
             payoffs: res.payoffs,
             high_winner: res.high_winner,
             top_taker: res.top_taker(),
             steps,
-            replays,
+            replays: self.replays,
             timeout: res.timeout,
         });
-        state = next;
-        if rounds as usize - (round as usize) <= CONVERGENCE_WINDOW {
-            history.push([0, 1].map(|i| State::ALL.map(|s| agents[i].learner.policy(s))));
+        self.state = next;
+        if self.rounds as usize - (self.round as usize) <= CONVERGENCE_WINDOW {
+            let agents = &self.agents;
+            self.history
+                .push([0, 1].map(|i| State::ALL.map(|s| agents[i].learner.policy(s))));
         }
+        self.round += 1;
+        self.replays = 0;
     }
-    let convergence = convergence(&history);
-    DyadRecord {
-        dyad,
-        seed: dyad_seed,
-        rounds: records,
-        learners: [
-            agents[0].learner.name().to_owned(),
-            agents[1].learner.name().to_owned(),
-        ],
-        snapshots: [
-            PolicySnapshot::of(&*agents[0].learner),
-            PolicySnapshot::of(&*agents[1].learner),
-        ],
-        convergence,
+
+    /// The dyad's record.
+    pub(crate) fn finish(self) -> DyadRecord {
+        let convergence = convergence(&self.history);
+        let [a, b] = &self.agents;
+        DyadRecord {
+            dyad: self.dyad,
+            seed: self.seed,
+            rounds: self.records,
+            learners: [a.learner.name().to_owned(), b.learner.name().to_owned()],
+            snapshots: [
+                PolicySnapshot::of(&*a.learner),
+                PolicySnapshot::of(&*b.learner),
+            ],
+            convergence,
+        }
     }
 }
 

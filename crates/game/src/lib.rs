@@ -106,6 +106,14 @@ impl Arena {
         }
     }
 
+    /// Whether `p` is within reach of either spot: [`judge`] ends no round while this is false
+    /// for both bodies.
+    #[inline(always)]
+    pub fn within_reach(&self, p: DVec2) -> bool {
+        let r2 = self.reach_radius * self.reach_radius;
+        (p.distance_squared(self.top) <= r2) | (p.distance_squared(self.bottom) <= r2)
+    }
+
     /// The location whose spot `p` has reached, if any (the nearer one if, in a degenerate
     /// arena, both are within reach).
     pub fn reached(&self, p: DVec2) -> Option<Location> {
@@ -236,10 +244,7 @@ pub fn judge(
     payoffs: &Payoffs,
 ) -> Option<Resolution> {
     // Every step but the last of a round: no one is within reach of either spot.
-    let r2 = arena.reach_radius * arena.reach_radius;
-    let near =
-        |p: DVec2| (p.distance_squared(arena.top) <= r2) | (p.distance_squared(arena.bottom) <= r2);
-    if !(near(pos[0]) | near(pos[1])) {
+    if !(arena.within_reach(pos[0]) | arena.within_reach(pos[1])) {
         return None;
     }
     judge_reached(pos, layout, arena, payoffs)

@@ -14,6 +14,8 @@
 use crl_body::{Percept, Reads, SensorPair, WheelCommand};
 use serde::{Deserialize, Serialize};
 
+pub mod lanes;
+
 /// Which reactive behaviours are switched off for the current round. `true` means inhibited.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Inhibition {
@@ -170,11 +172,11 @@ pub fn fast_exp(x: f64) -> f64 {
     exp_core(x)
 }
 
-/// `|x| >= 700` or NaN: where [`fast_exp`] defers to libm. Decided on the bits: the magnitude
-/// bits order like the numbers, and NaN lies above them all.
+/// `|x| >= 700` or NaN: where [`fast_exp`] defers to libm. A float comparison (the compiler
+/// folds the two into one unordered compare), which the lane loops make in SIMD.
 #[inline(always)]
 fn outside_core(x: f64) -> bool {
-    (x.to_bits() & !(1u64 << 63)) >= 700f64.to_bits()
+    x.abs() >= 700.0 || x.is_nan()
 }
 
 /// `[e^a, e^b]` by [`fast_exp`]'s method, written lane by lane so that the compiler evaluates the

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use crl::lanes::simulate_dyads;
 use crl::run::{Job, RunOptions, jobs_of, run_jobs};
 use crl::sim::{StepObserver, World, build_agents, simulate_dyad};
 use crl::{Experiment, Registry};
@@ -55,37 +56,49 @@ impl StepObserver for Steps {
 }
 
 /// Single-thread speed of one condition: (agent-steps/s, counted rounds/s), over at least
-/// `min_time` of simulation.
+/// `min_time` of simulation. The dyads run as `crl run` runs them: side by side in chunks of 64
+/// ([`simulate_dyads`]) where the condition allows it.
 pub fn condition_speed(
     exp: &Experiment,
     name: &str,
     registry: &Registry,
     min_time: Duration,
 ) -> Result<(f64, f64), StudyError> {
+    const CHUNK: u32 = 64;
     let cond = exp
         .conditions
         .iter()
         .find(|c| c.name == name)
         .ok_or_else(|| StudyError::Other(format!("no condition {name}")))?;
     let world = World::new(exp, cond);
-    // Count steps once (untimed), then time the same dyads with the no-op observer.
-    let mut dyads = 0u32;
+    build_agents(exp, cond, registry).map_err(StudyError::Other)?;
+    let mut make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
+    // Time each chunk with the no-op observer, then count its steps (untimed) one dyad at a
+    // time with a counting observer.
+    let mut next = 0u32;
     let mut steps = 0u64;
     let mut rounds = 0u64;
     let start = Instant::now();
     let mut timed = Duration::ZERO;
     while timed < min_time {
-        let agents = build_agents(exp, cond, registry).map_err(StudyError::Other)?;
-        let seed = crl::seed::dyad_seed(exp.experiment.seed, &cond.name, dyads as u64);
+        let dyads: Vec<(u32, u64)> = (next..next + CHUNK)
+            .map(|d| {
+                (
+                    d,
+                    crl::seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+                )
+            })
+            .collect();
+        next += CHUNK;
         let t = Instant::now();
-        let rec = simulate_dyad(&world, agents, cond.rounds, dyads, seed, &mut ());
+        let recs = simulate_dyads(&world, &dyads, cond.rounds, &mut make);
         timed += t.elapsed();
-        let agents = build_agents(exp, cond, registry).map_err(StudyError::Other)?;
-        let mut count = Steps(0);
-        simulate_dyad(&world, agents, cond.rounds, dyads, seed, &mut count);
-        steps += count.0;
-        rounds += rec.rounds.len() as u64;
-        dyads += 1;
+        for &(d, seed) in &dyads {
+            let mut count = Steps(0);
+            simulate_dyad(&world, make(d), cond.rounds, d, seed, &mut count);
+            steps += count.0;
+        }
+        rounds += recs.iter().map(|r| r.rounds.len() as u64).sum::<u64>();
         if start.elapsed() > min_time * 10 {
             break;
         }

@@ -1,0 +1,366 @@
+//! The body of `W` independent bodies at once, one per lane: structure-of-arrays poses and
+//! percepts, and the noiseless sensing, drive and contact of [`crate::sense`],
+//! [`crate::step_drive`] and [`crate::resolve_contact`] written as loops over lanes that the
+//! compiler turns into SIMD instructions.
+//!
+//! Every lane computes exactly the floating-point operations of the one-body functions, in the
+//! same order (a branch there is a select here), so lane `l` of a result is bit for bit what the
+//! one-body function gives for lane `l`'s inputs. The simulator's lane loop (`crl::lanes`) relies
+//! on this; `crl`'s tests check it over whole dyads.
+//!
+//! Noise is not drawn here: each lane has its own random stream, drawn lane by lane with
+//! [`crate::noise_terms`] and handed to [`sense_lanes`].
+
+use glam::DVec2;
+
+use crate::{
+    DriveParams, Pose, SensorPair, SensorParams, WheelCommand, in_range_reading, separated,
+    sin_cos_series, step_drive, turn_and_move,
+};
+
+/// `W` points, x and y in separate arrays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointLanes<const W: usize> {
+    /// x coordinates.
+    pub x: [f64; W],
+    /// y coordinates.
+    pub y: [f64; W],
+}
+
+impl<const W: usize> Default for PointLanes<W> {
+    fn default() -> Self {
+        Self {
+            x: [0.0; W],
+            y: [0.0; W],
+        }
+    }
+}
+
+impl<const W: usize> PointLanes<W> {
+    /// The point of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> DVec2 {
+        DVec2::new(self.x[l], self.y[l])
+    }
+    /// Set the point of lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, p: DVec2) {
+        self.x[l] = p.x;
+        self.y[l] = p.y;
+    }
+}
+
+/// `W` poses: positions and unit headings.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PoseLanes<const W: usize> {
+    /// Centres.
+    pub position: PointLanes<W>,
+    /// Unit headings.
+    pub heading: PointLanes<W>,
+}
+
+impl<const W: usize> PoseLanes<W> {
+    /// The pose of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Pose {
+        Pose {
+            position: self.position.get(l),
+            heading: self.heading.get(l),
+        }
+    }
+    /// Set the pose of lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, p: Pose) {
+        self.position.set(l, p.position);
+        self.heading.set(l, p.heading);
+    }
+}
+
+/// `W` left/right sensor pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairLanes<const W: usize> {
+    /// Left sensors.
+    pub left: [f64; W],
+    /// Right sensors.
+    pub right: [f64; W],
+}
+
+impl<const W: usize> Default for PairLanes<W> {
+    fn default() -> Self {
+        Self {
+            left: [0.0; W],
+            right: [0.0; W],
+        }
+    }
+}
+
+impl<const W: usize> PairLanes<W> {
+    /// Set the pair of lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, n: SensorPair) {
+        self.left[l] = n.left;
+        self.right[l] = n.right;
+    }
+}
+
+/// `W` percepts: the six sensors of each lane.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PerceptLanes<const W: usize> {
+    /// High-spot sensors.
+    pub high: PairLanes<W>,
+    /// Low-spot sensors.
+    pub low: PairLanes<W>,
+    /// Other-agent sensors.
+    pub agent: PairLanes<W>,
+}
+
+/// `W` wheel commands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelLanes<const W: usize> {
+    /// Left motors.
+    pub left: [f64; W],
+    /// Right motors.
+    pub right: [f64; W],
+}
+
+impl<const W: usize> Default for WheelLanes<W> {
+    fn default() -> Self {
+        Self {
+            left: [0.0; W],
+            right: [0.0; W],
+        }
+    }
+}
+
+/// All three sensor pairs of every lane, each reading plus the lane's `noise` (drawn by the
+/// caller, lane by lane, with [`crate::noise_terms`]): for the pairs lane `l` reads, what
+/// [`crate::sense`] gives. The pairs a lane does not read hold their noiseless reading (their
+/// noise term is 0) and are to be ignored.
+#[inline(always)]
+pub fn sense_lanes<const W: usize>(
+    poses: &PoseLanes<W>,
+    [high, low, other]: [&PointLanes<W>; 3],
+    p: &SensorParams,
+    noise: &PerceptLanes<W>,
+    out: &mut PerceptLanes<W>,
+) {
+    let inv_range = p.range.recip();
+    let pair = |e, alpha, n, o| pair_lanes(poses, e, alpha, p.range, inv_range, n, o);
+    pair(high, p.high_angle, &noise.high, &mut out.high);
+    pair(low, p.low_angle, &noise.low, &mut out.low);
+    pair(other, p.agent_angle, &noise.agent, &mut out.agent);
+}
+
+/// One sensor pair of every lane plus its noise (`pair_reading`, its range test a select).
+#[inline(always)]
+fn pair_lanes<const W: usize>(
+    poses: &PoseLanes<W>,
+    emitter: &PointLanes<W>,
+    alpha: f64,
+    range: f64,
+    inv_range: f64,
+    noise: &PairLanes<W>,
+    out: &mut PairLanes<W>,
+) {
+    let r2 = range * range;
+    for l in 0..W {
+        let w = emitter.get(l) - poses.position.get(l);
+        let d2 = w.length_squared();
+        let r = in_range_reading(poses.heading.get(l), w, d2, alpha, inv_range);
+        let outside = d2 >= r2;
+        out.left[l] = (if outside { 0.0 } else { r.left }) + noise.left[l];
+        out.right[l] = (if outside { 0.0 } else { r.right }) + noise.right[l];
+    }
+}
+
+/// [`step_drive`] for every lane.
+#[inline(always)]
+pub fn drive_lanes<const W: usize>(
+    poses: &mut PoseLanes<W>,
+    cmd: &WheelLanes<W>,
+    p: &DriveParams,
+    dt: f64,
+) {
+    // A turn of a quarter radian or more in half a step takes libm's sin_cos: lane by lane.
+    let mut fast_turn = false;
+    for l in 0..W {
+        let omega = p.k_w * (cmd.right[l] - cmd.left[l]);
+        fast_turn |= (0.5 * omega * dt).abs() >= 0.25;
+    }
+    if fast_turn {
+        for l in 0..W {
+            let mut pose = poses.get(l);
+            let c = WheelCommand {
+                left: cmd.left[l],
+                right: cmd.right[l],
+            };
+            step_drive(&mut pose, c, p, dt);
+            poses.set(l, pose);
+        }
+        return;
+    }
+    for l in 0..W {
+        let v = p.k_v * (cmd.left[l] + cmd.right[l]);
+        let omega = p.k_w * (cmd.right[l] - cmd.left[l]);
+        let pose = poses.get(l);
+        let straight = pose.position + pose.heading * (v * dt);
+        let mut turned = pose;
+        turn_and_move(&mut turned, v, dt, sin_cos_series(0.5 * omega * dt));
+        let still = omega == 0.0;
+        poses.position.x[l] = if still { straight.x } else { turned.position.x };
+        poses.position.y[l] = if still { straight.y } else { turned.position.y };
+        poses.heading.x[l] = if still {
+            pose.heading.x
+        } else {
+            turned.heading.x
+        };
+        poses.heading.y[l] = if still {
+            pose.heading.y
+        } else {
+            turned.heading.y
+        };
+    }
+}
+
+/// [`crate::resolve_contact`] for every lane, between the bodies of lane `l` in `a` and in `b`.
+#[inline(always)]
+pub fn contact_lanes<const W: usize>(
+    a: &mut PointLanes<W>,
+    b: &mut PointLanes<W>,
+    min_distance: f64,
+) {
+    let m2 = min_distance * min_distance;
+    for l in 0..W {
+        let (pa, pb) = (a.get(l), b.get(l));
+        let d = pb - pa;
+        let dist2 = d.length_squared();
+        let (na, nb) = separated(pa, pb, d, dist2, min_distance);
+        let apart = dist2 >= m2;
+        a.x[l] = if apart { pa.x } else { na.x };
+        a.y[l] = if apart { pa.y } else { na.y };
+        b.x[l] = if apart { pb.x } else { nb.x };
+        b.y[l] = if apart { pb.y } else { nb.y };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Reads, SimRng, noise_terms, resolve_contact, sense};
+    use rand::{Rng, SeedableRng};
+
+    const W: usize = 8;
+
+    fn random_poses(rng: &mut SimRng) -> PoseLanes<W> {
+        let mut p = PoseLanes::<W>::default();
+        for l in 0..W {
+            let pos = DVec2::new(rng.random_range(-4.0..4.0), rng.random_range(-1.0..7.0));
+            p.set(l, Pose::new(pos, rng.random_range(-3.2..3.2)));
+        }
+        p
+    }
+
+    #[test]
+    fn each_lane_senses_what_sense_does() {
+        let mut rng = SimRng::seed_from_u64(5);
+        let params = SensorParams::default();
+        for _ in 0..200 {
+            let poses = random_poses(&mut rng);
+            let spots = [
+                random_poses(&mut rng).position,
+                random_poses(&mut rng).position,
+            ];
+            let other = random_poses(&mut rng).position;
+            // Each lane reads all pairs, or only two of them, or none.
+            let reads: [Reads; W] = std::array::from_fn(|l| Reads {
+                high: l % 4 != 1,
+                low: l % 4 != 2,
+                agent: l % 4 != 3,
+            });
+            let mut noise = PerceptLanes::<W>::default();
+            for (l, r) in reads.iter().enumerate() {
+                let n = noise_terms(*r, &params, &mut SimRng::seed_from_u64(l as u64));
+                noise.high.set(l, n.high);
+                noise.low.set(l, n.low);
+                noise.agent.set(l, n.agent);
+            }
+            let mut out = PerceptLanes::<W>::default();
+            sense_lanes(
+                &poses,
+                [&spots[0], &spots[1], &other],
+                &params,
+                &noise,
+                &mut out,
+            );
+            for (l, r) in reads.iter().enumerate() {
+                let mut a = SimRng::seed_from_u64(l as u64);
+                let emit = [spots[0].get(l), spots[1].get(l), other.get(l)];
+                let want = sense(&poses.get(l), emit, *r, &params, &mut a);
+                let got = [
+                    (r.high, out.high.left[l], want.high.left),
+                    (r.high, out.high.right[l], want.high.right),
+                    (r.low, out.low.left[l], want.low.left),
+                    (r.low, out.low.right[l], want.low.right),
+                    (r.agent, out.agent.left[l], want.agent.left),
+                    (r.agent, out.agent.right[l], want.agent.right),
+                ];
+                for (read, g, w) in got {
+                    if read {
+                        assert_eq!(g.to_bits(), w.to_bits(), "lane {l}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn each_lane_drives_and_separates_as_one_body_does() {
+        let mut rng = SimRng::seed_from_u64(6);
+        let p = DriveParams::default();
+        for round in 0..300 {
+            let start = random_poses(&mut rng);
+            let mut cmd = WheelLanes::<W>::default();
+            for l in 0..W {
+                cmd.left[l] = rng.random_range(-0.5..1.0);
+                // Straight lanes, and now and then a turn too fast for the series.
+                cmd.right[l] = match (l, round % 7) {
+                    (0, _) => cmd.left[l],
+                    (1, 0) => cmd.left[l] + 30.0,
+                    _ => rng.random_range(-0.5..1.0),
+                };
+            }
+            let mut lanes = start;
+            drive_lanes(&mut lanes, &cmd, &p, 0.001);
+            let mut other = random_poses(&mut rng).position;
+            for l in 0..W {
+                // Put some bodies in contact.
+                if l % 2 == 0 {
+                    other.set(l, lanes.position.get(l) + DVec2::new(0.3, 0.1 * l as f64));
+                }
+            }
+            let mut b = other;
+            contact_lanes(&mut lanes.position, &mut b, 0.96);
+            for l in 0..W {
+                let mut one = start.get(l);
+                let c = WheelCommand {
+                    left: cmd.left[l],
+                    right: cmd.right[l],
+                };
+                step_drive(&mut one, c, &p, 0.001);
+                let mut o = other.get(l);
+                resolve_contact(&mut one.position, &mut o, 0.96);
+                let got = lanes.get(l);
+                for (g, w) in [
+                    (got.position.x, one.position.x),
+                    (got.position.y, one.position.y),
+                    (got.heading.x, one.heading.x),
+                    (got.heading.y, one.heading.y),
+                    (b.x[l], o.x),
+                    (b.y[l], o.y),
+                ] {
+                    assert_eq!(g.to_bits(), w.to_bits(), "lane {l}");
+                }
+            }
+        }
+    }
+}

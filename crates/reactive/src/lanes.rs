@@ -1,0 +1,198 @@
+//! The Braitenberg layer of `W` independent agents at once, one per lane (see `crl_body::lanes`):
+//! lane `l` of [`Braitenberg::wheels_lanes`] is bit for bit [`ReactiveController::wheels`] of
+//! lane `l`'s percept and inhibition, the behaviours' branches written as selects so the loops
+//! become SIMD instructions.
+
+use crl_body::lanes::{PairLanes, PerceptLanes, WheelLanes};
+
+#[cfg(doc)]
+use crate::ReactiveController;
+use crate::{BehaviourParams, Braitenberg, Combine, Inhibition, Transfer, exp_core, outside_core};
+
+/// The inhibition of each lane (`true`: inhibited).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InhibitionLanes<const W: usize> {
+    /// High-spot seeking is off.
+    pub seek_high: [bool; W],
+    /// Low-spot seeking is off.
+    pub seek_low: [bool; W],
+    /// Collision avoidance is off.
+    pub avoid: [bool; W],
+}
+
+impl<const W: usize> Default for InhibitionLanes<W> {
+    fn default() -> Self {
+        Self {
+            seek_high: [false; W],
+            seek_low: [false; W],
+            avoid: [false; W],
+        }
+    }
+}
+
+impl<const W: usize> InhibitionLanes<W> {
+    /// Set the inhibition of lane `l`.
+    pub fn set(&mut self, l: usize, i: Inhibition) {
+        self.seek_high[l] = i.seek_high;
+        self.seek_low[l] = i.seek_low;
+        self.avoid[l] = i.avoid;
+    }
+}
+
+/// `g` of both sensors of every lane (`BehaviourParams::g2`, libm's `exp` only for the lanes
+/// outside `fast_exp`'s core).
+#[inline(always)]
+fn g_lanes<const W: usize>(b: &BehaviourParams, c: f64, s: &PairLanes<W>) -> PairLanes<W> {
+    let mut g = PairLanes::<W>::default();
+    match b.transfer {
+        Transfer::Linear => {
+            for l in 0..W {
+                g.left[l] = c * s.left[l];
+                g.right[l] = c * s.right[l];
+            }
+        }
+        Transfer::Exp => {
+            let mut x = PairLanes::<W>::default();
+            let mut outside = false;
+            for l in 0..W {
+                x.left[l] = b.k * s.left[l];
+                x.right[l] = b.k * s.right[l];
+                outside |= outside_core(x.left[l]) | outside_core(x.right[l]);
+            }
+            for l in 0..W {
+                g.left[l] = exp_core(x.left[l]);
+                g.right[l] = exp_core(x.right[l]);
+            }
+            if outside {
+                for l in 0..W {
+                    if outside_core(x.left[l]) {
+                        g.left[l] = x.left[l].exp();
+                    }
+                    if outside_core(x.right[l]) {
+                        g.right[l] = x.right[l].exp();
+                    }
+                }
+            }
+            for l in 0..W {
+                g.left[l] *= c;
+                g.right[l] *= c;
+            }
+        }
+    }
+    g
+}
+
+impl Braitenberg {
+    /// [`ReactiveController::wheels`] of every lane. A lane's inhibited behaviours are not
+    /// added, so their sensor pairs (not read, see [`ReactiveController::reads`]) may hold
+    /// anything.
+    #[inline(always)]
+    pub fn wheels_lanes<const W: usize>(
+        &self,
+        p: &PerceptLanes<W>,
+        inh: &InhibitionLanes<W>,
+        out: &mut WheelLanes<W>,
+    ) {
+        let high = g_lanes(&self.params.seek_high, self.c_high, &p.high);
+        let low = g_lanes(&self.params.seek_low, self.c_low, &p.low);
+        let avoid = g_lanes(&self.params.avoid, self.c_avoid, &p.agent);
+        let f = self.params.forward;
+        for l in 0..W {
+            let (mut dl, mut dr) = (0.0, 0.0);
+            // Seeking: crossed excitatory, direct inhibitory (`Braitenberg::seek`).
+            let (hl, hr) = (high.right[l] - high.left[l], high.left[l] - high.right[l]);
+            dl = if inh.seek_high[l] { dl } else { dl + hl };
+            dr = if inh.seek_high[l] { dr } else { dr + hr };
+            let (ll, lr) = (low.right[l] - low.left[l], low.left[l] - low.right[l]);
+            dl = if inh.seek_low[l] { dl } else { dl + ll };
+            dr = if inh.seek_low[l] { dr } else { dr + lr };
+            // Avoidance: direct excitatory, crossed inhibitory (`Braitenberg::avoid`).
+            let (al, ar) = (
+                avoid.left[l] - avoid.right[l],
+                avoid.right[l] - avoid.left[l],
+            );
+            dl = if inh.avoid[l] { dl } else { dl + al };
+            dr = if inh.avoid[l] { dr } else { dr + ar };
+            match self.params.combine {
+                Combine::Mean => {
+                    out.left[l] = f + dl * (1.0 / 3.0);
+                    out.right[l] = f + dr * (1.0 / 3.0);
+                }
+                Combine::Sum => {
+                    out.left[l] = f + dl;
+                    out.right[l] = f + dr;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Preset, ReactiveController};
+    use crl_body::{Percept, SensorPair};
+
+    const W: usize = 8;
+
+    #[test]
+    fn each_lane_is_what_wheels_gives() {
+        // A small deterministic generator: the test needs spread, not statistics.
+        let mut z: u64 = 7;
+        let mut next = move || {
+            z = z
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 0.7
+        };
+        for preset in [Preset::Ref2017, Preset::PaperLinear] {
+            for scale in [1.0, 4.0, 32.0] {
+                let b = Braitenberg::new(preset.params(), scale);
+                for round in 0..200 {
+                    let mut p = PerceptLanes::<W>::default();
+                    let mut inh = InhibitionLanes::<W>::default();
+                    for l in 0..W {
+                        for pair in [&mut p.high, &mut p.low, &mut p.agent] {
+                            pair.left[l] = next();
+                            pair.right[l] = next();
+                        }
+                        // Now and then a reading far outside exp's core.
+                        if round % 5 == 0 && l == 3 {
+                            p.agent.left[l] = 400.0;
+                        }
+                        let k = (round + l) % 4;
+                        inh.set(
+                            l,
+                            Inhibition {
+                                seek_high: k == 1,
+                                seek_low: k == 2,
+                                avoid: k == 3 && round % 2 == 0,
+                            },
+                        );
+                    }
+                    let mut out = WheelLanes::<W>::default();
+                    b.wheels_lanes(&p, &inh, &mut out);
+                    for l in 0..W {
+                        let pair = |s: &PairLanes<W>| SensorPair {
+                            left: s.left[l],
+                            right: s.right[l],
+                        };
+                        let percept = Percept {
+                            high: pair(&p.high),
+                            low: pair(&p.low),
+                            agent: pair(&p.agent),
+                        };
+                        let i = Inhibition {
+                            seek_high: inh.seek_high[l],
+                            seek_low: inh.seek_low[l],
+                            avoid: inh.avoid[l],
+                        };
+                        let want = b.wheels(&percept, i);
+                        assert_eq!(out.left[l].to_bits(), want.left.to_bits());
+                        assert_eq!(out.right[l].to_bits(), want.right.to_bits());
+                    }
+                }
+            }
+        }
+    }
+}
