@@ -172,6 +172,7 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
         paper_study_seconds_one_thread: one,
         speedup: one / paper_study_seconds,
         threads: n,
+        lane_build: crl::lanes::Isa::best().as_str().to_owned(),
         scaling: points,
     };
     if json {
@@ -200,6 +201,7 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
             "paper study, 1 thread             : {:.3} s (speed-up {:.2})",
             one, r.speedup
         );
+        println!("side-by-side loop build           : {}", r.lane_build);
         for p in &r.scaling {
             println!(
                 "{:>8} dyads: {:>8.2} s, peak RSS {:>6.1} MB",

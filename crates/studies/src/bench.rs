@@ -43,6 +43,8 @@ pub struct BenchReport {
     pub speedup: f64,
     /// Threads used for the parallel figures.
     pub threads: usize,
+    /// The build of the side-by-side loop this processor runs (`baseline`, `avx2`, `avx512f`).
+    pub lane_build: String,
     /// The scaling series.
     pub scaling: Vec<ScalingPoint>,
 }
