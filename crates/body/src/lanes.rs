@@ -76,7 +76,7 @@ impl<const W: usize> PoseLanes<W> {
     }
 }
 
-/// `W` left/right sensor pairs.
+/// `W` left/right pairs: sensors, or wheel commands ([`WheelLanes`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairLanes<const W: usize> {
     /// Left sensors.
@@ -114,23 +114,8 @@ pub struct PerceptLanes<const W: usize> {
     pub agent: PairLanes<W>,
 }
 
-/// `W` wheel commands.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WheelLanes<const W: usize> {
-    /// Left motors.
-    pub left: [f64; W],
-    /// Right motors.
-    pub right: [f64; W],
-}
-
-impl<const W: usize> Default for WheelLanes<W> {
-    fn default() -> Self {
-        Self {
-            left: [0.0; W],
-            right: [0.0; W],
-        }
-    }
-}
+/// `W` wheel commands: `left` and `right` motors.
+pub type WheelLanes<const W: usize> = PairLanes<W>;
 
 /// All three sensor pairs of every lane, each reading plus the lane's `noise` (drawn by the
 /// caller, lane by lane, with [`crate::noise_terms`]): for the pairs lane `l` reads, what

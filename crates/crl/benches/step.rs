@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crl::config::ConditionSection;
 use crl::lanes::{Isa, simulate_dyads_on};
 use crl::sim::{World, build_agents, simulate_dyad};
 use crl::{Experiment, Registry};
@@ -25,6 +26,19 @@ fn main() {
 fn paper() -> Experiment {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml");
     Experiment::load(&path, &[]).expect("experiments/paper.toml loads")
+}
+
+/// The paper's high-dynamic condition: the experiment, the condition and its world.
+fn high_dynamic() -> (Experiment, ConditionSection, World) {
+    let exp = paper();
+    let cond = exp
+        .conditions
+        .iter()
+        .find(|c| c.name == "high-dynamic")
+        .expect("paper.toml has high-dynamic")
+        .clone();
+    let world = World::new(&exp, &cond);
+    (exp, cond, world)
 }
 
 /// A body between the spots, the other agent in range: every pair is in range.
@@ -115,14 +129,7 @@ fn rules_no_reach(bencher: Bencher) {
 /// per agent-step.
 #[divan::bench(args = [0, 1, 2])]
 fn dyad_per_agent_step(bencher: Bencher, dyad: u32) {
-    let exp = paper();
-    let cond = exp
-        .conditions
-        .iter()
-        .find(|c| c.name == "high-dynamic")
-        .expect("paper.toml has high-dynamic")
-        .clone();
-    let world = World::new(&exp, &cond);
+    let (exp, cond, world) = high_dynamic();
     let registry = Registry::builtin();
     let seed = crl::seed::dyad_seed(exp.experiment.seed, &cond.name, dyad as u64);
     let run = || {
@@ -142,14 +149,7 @@ fn dyads_side_by_side_per_agent_step(bencher: Bencher, isa: &str) {
         .iter()
         .find(|i| i.as_str() == isa)
         .expect("a build's name");
-    let exp = paper();
-    let cond = exp
-        .conditions
-        .iter()
-        .find(|c| c.name == "high-dynamic")
-        .expect("paper.toml has high-dynamic")
-        .clone();
-    let world = World::new(&exp, &cond);
+    let (exp, cond, world) = high_dynamic();
     let registry = Registry::builtin();
     let dyads: Vec<(u32, u64)> = (0..64)
         .map(|d| {

@@ -85,14 +85,21 @@ impl Isa {
 /// Simulate the dyads `(index, seed)` with fresh agents from `make(index)`, side by side where
 /// their controllers allow it: the records, in the order given, each equal to what
 /// [`simulate_dyad`] gives for it with the no-op observer. Runs the widest build the processor
-/// has ([`Isa::best`]).
+/// has ([`Isa::best`]); where that is the baseline (two lanes per register on x86-64, measured
+/// slower than one dyad at a time in `docs/performance.md`), runs the dyads one at a time.
 pub fn simulate_dyads(
     world: &World,
     dyads: &[(u32, u64)],
     rounds: u32,
     make: &mut dyn FnMut(u32) -> [Agent; 2],
 ) -> Vec<DyadRecord> {
-    simulate_dyads_on(Isa::best(), world, dyads, rounds, make)
+    match Isa::best() {
+        Isa::Baseline => dyads
+            .iter()
+            .map(|&(d, seed)| simulate_dyad(world, make(d), rounds, d, seed, &mut ()))
+            .collect(),
+        isa => simulate_dyads_on(isa, world, dyads, rounds, make),
+    }
 }
 
 /// [`simulate_dyads`] in the build `isa`, or in the baseline build where the processor lacks
@@ -120,31 +127,36 @@ pub fn simulate_dyads_on(
     Batch::new(world, dyads, rounds, make).run()
 }
 
-/// The lane loop compiled for AVX2. No FMA: every product and sum is rounded as in the baseline
-/// build.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn run_avx2(
-    world: &World,
-    dyads: &[(u32, u64)],
-    rounds: u32,
-    make: &mut dyn FnMut(u32) -> [Agent; 2],
-) -> Vec<DyadRecord> {
-    Batch::new(world, dyads, rounds, make).run()
+/// A build of the lane loop for a target feature: the one-line body of each, which the
+/// `target_feature` attribute compiles for wider registers.
+macro_rules! lane_build {
+    ($(#[$doc:meta])* $name:ident, $feature:literal) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        fn $name(
+            world: &World,
+            dyads: &[(u32, u64)],
+            rounds: u32,
+            make: &mut dyn FnMut(u32) -> [Agent; 2],
+        ) -> Vec<DyadRecord> {
+            Batch::new(world, dyads, rounds, make).run()
+        }
+    };
 }
 
-/// The lane loop compiled for AVX-512F (Rust never contracts a product and a sum into an FMA, so
-/// the rounding is the baseline build's).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn run_avx512(
-    world: &World,
-    dyads: &[(u32, u64)],
-    rounds: u32,
-    make: &mut dyn FnMut(u32) -> [Agent; 2],
-) -> Vec<DyadRecord> {
-    Batch::new(world, dyads, rounds, make).run()
-}
+lane_build!(
+    /// The lane loop compiled for AVX2. No FMA: every product and sum is rounded as in the
+    /// baseline build.
+    run_avx2,
+    "avx2"
+);
+lane_build!(
+    /// The lane loop compiled for AVX-512F (Rust never contracts a product and a sum into an
+    /// FMA, so the rounding is the baseline build's).
+    run_avx512,
+    "avx512f"
+);
 
 /// A dyad in a lane.
 struct Lane<'w> {
