@@ -4,6 +4,8 @@
 //! The loop is generic over a [`StepObserver`] (the no-op `()` costs nothing) and does not
 //! allocate per step. The order inside a step is fixed: both agents sense (noise drawn for player
 //! 1 then player 2), both compute wheels, both move, contact is resolved, the rules judge.
+//! [`crate::lanes`] steps many dyads at once with the same operations and the same between-play
+//! code (`DyadRun`), for the same records.
 
 use crl_adaptive::{Action, Learner, NoLearner, State, Transition};
 use crl_body::{DriveParams, Pose, Reads, SensorParams, resolve_contact, sense, step_drive};
