@@ -14,8 +14,8 @@
 use glam::DVec2;
 
 use crate::{
-    DriveParams, Pose, SensorPair, SensorParams, WheelCommand, in_range_reading, separated,
-    sin_cos_series, step_drive, turn_and_move,
+    DriveParams, Percept, Pose, SensorPair, SensorParams, WheelCommand, in_range_reading,
+    separated, sin_cos_series, step_drive, turn_and_move,
 };
 
 /// `W` points, x and y in separate arrays.
@@ -112,6 +112,16 @@ pub struct PerceptLanes<const W: usize> {
     pub low: PairLanes<W>,
     /// Other-agent sensors.
     pub agent: PairLanes<W>,
+}
+
+impl<const W: usize> PerceptLanes<W> {
+    /// Set the six sensors of lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, p: Percept) {
+        self.high.set(l, p.high);
+        self.low.set(l, p.low);
+        self.agent.set(l, p.agent);
+    }
 }
 
 /// `W` wheel commands: `left` and `right` motors.
@@ -264,10 +274,10 @@ mod tests {
             });
             let mut noise = PerceptLanes::<W>::default();
             for (l, r) in reads.iter().enumerate() {
-                let n = noise_terms(*r, &params, &mut SimRng::seed_from_u64(l as u64));
-                noise.high.set(l, n.high);
-                noise.low.set(l, n.low);
-                noise.agent.set(l, n.agent);
+                noise.set(
+                    l,
+                    noise_terms(*r, &params, &mut SimRng::seed_from_u64(l as u64)),
+                );
             }
             let mut out = PerceptLanes::<W>::default();
             sense_lanes(

@@ -364,20 +364,20 @@ pub fn sense(
     add_noise(noiseless, reads, p, rng)
 }
 
-/// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r.
+/// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r (an
+/// unread pair is 0 and its term 0, so it stays 0).
 #[inline(always)]
-fn add_noise(mut x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
+fn add_noise(x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
     let n = noise_terms(reads, p, rng);
-    let add = |read: bool, s: &mut SensorPair, n: SensorPair| {
-        if read {
-            s.left += n.left;
-            s.right += n.right;
-        }
+    let add = |s: SensorPair, n: SensorPair| SensorPair {
+        left: s.left + n.left,
+        right: s.right + n.right,
     };
-    add(reads.high, &mut x.high, n.high);
-    add(reads.low, &mut x.low, n.low);
-    add(reads.agent, &mut x.agent, n.agent);
-    x
+    Percept {
+        high: add(x.high, n.high),
+        low: add(x.low, n.low),
+        agent: add(x.agent, n.agent),
+    }
 }
 
 /// The noise [`sense`] adds to each read sensor, `sigma * n` with `n` standard normal, drawn in

@@ -17,7 +17,7 @@
 use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, WheelLanes, contact_lanes, drive_lanes, sense_lanes,
 };
-use crl_body::{Reads, noise_terms};
+use crl_body::noise_terms;
 use crl_game::{Resolution, judge};
 use crl_reactive::lanes::InhibitionLanes;
 use crl_reactive::{Braitenberg, Controller};
@@ -181,7 +181,6 @@ struct Batch<'w, 'm> {
     high: PointLanes<LANES>,
     low: PointLanes<LANES>,
     inhibition: [InhibitionLanes<LANES>; 2],
-    reads: [[Reads; LANES]; 2],
 }
 
 impl<'w, 'm> Batch<'w, 'm> {
@@ -204,7 +203,6 @@ impl<'w, 'm> Batch<'w, 'm> {
             high: Default::default(),
             low: Default::default(),
             inhibition: Default::default(),
-            reads: [[Reads::NONE; LANES]; 2],
         }
     }
 
@@ -259,7 +257,6 @@ impl<'w, 'm> Batch<'w, 'm> {
         for i in 0..2 {
             self.poses[i].set(l, play.poses[i]);
             self.inhibition[i].set(l, play.inhibition[i]);
-            self.reads[i][l] = play.reads[i];
         }
         self.high.set(l, play.layout.high);
         self.low.set(l, play.layout.low);
@@ -282,10 +279,8 @@ impl<'w, 'm> Batch<'w, 'm> {
             for (l, lane) in self.lanes.iter_mut().enumerate() {
                 let Some(lane) = lane else { continue };
                 for (i, n) in noise.iter_mut().enumerate() {
-                    let t = noise_terms(self.reads[i][l], &world.sensors, &mut lane.run.noise);
-                    n.high.set(l, t.high);
-                    n.low.set(l, t.low);
-                    n.agent.set(l, t.agent);
+                    let reads = lane.play.reads[i];
+                    n.set(l, noise_terms(reads, &world.sensors, &mut lane.run.noise));
                 }
             }
             // Both bodies sense where both are at the start of the step.

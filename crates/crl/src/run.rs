@@ -495,23 +495,28 @@ fn run_condition(
             .filter(|d| !recorded(*d))
             .map(|d| (d, seed_of(d)))
             .collect();
-        let chunk = lane_chunk(plain.len(), pool.current_num_threads());
-        let mut results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = pool.install(|| {
-            let side_by_side = plain.par_chunks(chunk).flat_map_iter(|c| {
-                simulate_dyads(&world, c, cond.rounds, &mut { make })
-                    .into_iter()
-                    .map(|r| (r, None))
-            });
-            let one_by_one = (start..end)
-                .into_par_iter()
-                .filter(|d| recorded(*d))
-                .map(|d| {
-                    let mut rec = TrajectoryRecorder::default();
-                    let r = simulate_dyad(&world, make(d), cond.rounds, d, seed_of(d), &mut rec);
-                    (r, Some(rec))
-                });
-            side_by_side.chain(one_by_one).collect()
+        let (side_by_side, one_by_one) = pool.install(|| {
+            rayon::join(
+                || simulate_chunked(&world, &plain, cond.rounds, &make),
+                || {
+                    (start..end)
+                        .into_par_iter()
+                        .filter(|d| recorded(*d))
+                        .map(|d| {
+                            let mut rec = TrajectoryRecorder::default();
+                            let s = seed_of(d);
+                            let r = simulate_dyad(&world, make(d), cond.rounds, d, s, &mut rec);
+                            (r, Some(rec))
+                        })
+                        .collect::<Vec<_>>()
+                },
+            )
         });
+        let mut results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = side_by_side
+            .into_iter()
+            .map(|r| (r, None))
+            .chain(one_by_one)
+            .collect();
         results.sort_by_key(|(r, _)| r.dyad);
         for (d, rec) in &results {
             write_dyad(cond, d, w, &opts.out)?;
@@ -535,11 +540,24 @@ fn run_condition(
     Ok(())
 }
 
-/// Dyads per side-by-side chunk: the dyads shared evenly over the threads, in chunks of at most
-/// 64 (a chunk's lanes empty only at its end) and at least one set of lanes. The chunking cannot
-/// change a record.
-fn lane_chunk(dyads: usize, threads: usize) -> usize {
-    dyads.div_ceil(threads.max(1)).clamp(LANES, 64)
+/// The dyads `(index, seed)` side by side ([`simulate_dyads`]) in chunks spread over the current
+/// rayon pool: the records in the order given. A chunk is the dyads shared evenly over the
+/// threads, at most 64 (a chunk's lanes empty only at its end) and at least one set of lanes.
+/// The chunking cannot change a record.
+fn simulate_chunked(
+    world: &World,
+    dyads: &[(u32, u64)],
+    rounds: u32,
+    make: &(dyn Fn(u32) -> [crate::sim::Agent; 2] + Sync),
+) -> Vec<DyadRecord> {
+    let chunk = dyads
+        .len()
+        .div_ceil(rayon::current_num_threads())
+        .clamp(LANES, 64);
+    dyads
+        .par_chunks(chunk)
+        .flat_map_iter(|c| simulate_dyads(world, c, rounds, &mut |d| make(d)))
+        .collect()
 }
 
 /// Where the recorded trajectory of a dyad is written.
@@ -677,14 +695,18 @@ pub fn condition_metrics(
     cond: &ConditionSection,
     registry: &Registry,
 ) -> Result<(MetricSummary, ConditionAccumulator), String> {
-    let job = Job {
-        exp: exp.clone(),
-        cond: cond.clone(),
-    };
-    let dyads: Vec<DyadRecord> = (0..cond.dyads)
-        .into_par_iter()
-        .map(|d| simulate_one(&job, registry, d, &mut ()))
-        .collect::<Result<_, String>>()?;
+    // Build one pair first so that a bad learner is an error, not a panic in a worker.
+    build_agents(exp, cond, registry)?;
+    let make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
+    let list: Vec<(u32, u64)> = (0..cond.dyads)
+        .map(|d| {
+            (
+                d,
+                seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+            )
+        })
+        .collect();
+    let dyads = simulate_chunked(&World::new(exp, cond), &list, cond.rounds, &make);
     let mut acc = ConditionAccumulator::default();
     for d in &dyads {
         acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));

@@ -7,7 +7,7 @@ use crl_body::lanes::{PairLanes, PerceptLanes, WheelLanes};
 
 #[cfg(doc)]
 use crate::ReactiveController;
-use crate::{BehaviourParams, Braitenberg, Combine, Inhibition, Transfer, exp_core, outside_core};
+use crate::{BehaviourParams, Braitenberg, Inhibition, Transfer, exp_core, outside_core};
 
 /// The inhibition of each lane (`true`: inhibited).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,33 +96,29 @@ impl Braitenberg {
         let high = g_lanes(&self.params.seek_high, self.c_high, &p.high);
         let low = g_lanes(&self.params.seek_low, self.c_low, &p.low);
         let avoid = g_lanes(&self.params.avoid, self.c_avoid, &p.agent);
-        let f = self.params.forward;
         for l in 0..W {
-            let (mut dl, mut dr) = (0.0, 0.0);
-            // Seeking: crossed excitatory, direct inhibitory (`Braitenberg::seek`).
-            let (hl, hr) = (high.right[l] - high.left[l], high.left[l] - high.right[l]);
-            dl = if inh.seek_high[l] { dl } else { dl + hl };
-            dr = if inh.seek_high[l] { dr } else { dr + hr };
-            let (ll, lr) = (low.right[l] - low.left[l], low.left[l] - low.right[l]);
-            dl = if inh.seek_low[l] { dl } else { dl + ll };
-            dr = if inh.seek_low[l] { dr } else { dr + lr };
-            // Avoidance: direct excitatory, crossed inhibitory (`Braitenberg::avoid`).
-            let (al, ar) = (
-                avoid.left[l] - avoid.right[l],
-                avoid.right[l] - avoid.left[l],
-            );
-            dl = if inh.avoid[l] { dl } else { dl + al };
-            dr = if inh.avoid[l] { dr } else { dr + ar };
-            match self.params.combine {
-                Combine::Mean => {
-                    out.left[l] = f + dl * (1.0 / 3.0);
-                    out.right[l] = f + dr * (1.0 / 3.0);
-                }
-                Combine::Sum => {
-                    out.left[l] = f + dl;
-                    out.right[l] = f + dr;
-                }
-            }
+            // Every lane's transfers are computed; an inhibited behaviour's are left out by a
+            // select, in `wheels`' order.
+            let g = |s: &PairLanes<W>| [s.left[l], s.right[l]];
+            let mut d = (0.0, 0.0);
+            d = if inh.seek_high[l] {
+                d
+            } else {
+                Self::add(d, Self::seek(g(&high)))
+            };
+            d = if inh.seek_low[l] {
+                d
+            } else {
+                Self::add(d, Self::seek(g(&low)))
+            };
+            d = if inh.avoid[l] {
+                d
+            } else {
+                Self::add(d, Self::avoid(g(&avoid)))
+            };
+            let c = self.command(d);
+            out.left[l] = c.left;
+            out.right[l] = c.right;
         }
     }
 }

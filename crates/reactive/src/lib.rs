@@ -338,18 +338,40 @@ impl Braitenberg {
         &self.params
     }
 
-    /// Seeking: crossed excitatory, direct inhibitory. Returns `(dl, dr)` differential terms.
+    /// Seeking: crossed excitatory, direct inhibitory. The `(dl, dr)` differential terms of a
+    /// pair's transfers `[g(s.left), g(s.right)]`.
     #[inline(always)]
-    fn seek(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
-        let [gl, gr] = b.g2(c, s);
+    fn seek([gl, gr]: [f64; 2]) -> (f64, f64) {
         (gr - gl, gl - gr)
     }
 
     /// Avoidance: direct excitatory, crossed inhibitory.
     #[inline(always)]
-    fn avoid(b: &BehaviourParams, c: f64, s: SensorPair) -> (f64, f64) {
-        let [gl, gr] = b.g2(c, s);
+    fn avoid([gl, gr]: [f64; 2]) -> (f64, f64) {
         (gl - gr, gr - gl)
+    }
+
+    /// The running sum `d` plus one behaviour's terms.
+    #[inline(always)]
+    fn add(d: (f64, f64), terms: (f64, f64)) -> (f64, f64) {
+        (d.0 + terms.0, d.1 + terms.1)
+    }
+
+    /// The wheel command from the summed differential terms `(dl, dr)`.
+    #[inline(always)]
+    fn command(&self, (dl, dr): (f64, f64)) -> WheelCommand {
+        let f = self.params.forward;
+        match self.params.combine {
+            // mean over the three behaviours of (f + d_i) = f + sum(d_i) / 3
+            Combine::Mean => WheelCommand {
+                left: f + dl * (1.0 / 3.0),
+                right: f + dr * (1.0 / 3.0),
+            },
+            Combine::Sum => WheelCommand {
+                left: f + dl,
+                right: f + dr,
+            },
+        }
     }
 }
 
@@ -365,34 +387,19 @@ impl ReactiveController for Braitenberg {
 
     #[inline(always)]
     fn wheels(&self, p: &Percept, inh: Inhibition) -> WheelCommand {
-        let (mut dl, mut dr) = (0.0, 0.0);
+        // An inhibited behaviour's transfers are not computed.
+        let q = &self.params;
+        let mut d = (0.0, 0.0);
         if !inh.seek_high {
-            let (l, r) = Self::seek(&self.params.seek_high, self.c_high, p.high);
-            dl += l;
-            dr += r;
+            d = Self::add(d, Self::seek(q.seek_high.g2(self.c_high, p.high)));
         }
         if !inh.seek_low {
-            let (l, r) = Self::seek(&self.params.seek_low, self.c_low, p.low);
-            dl += l;
-            dr += r;
+            d = Self::add(d, Self::seek(q.seek_low.g2(self.c_low, p.low)));
         }
         if !inh.avoid {
-            let (l, r) = Self::avoid(&self.params.avoid, self.c_avoid, p.agent);
-            dl += l;
-            dr += r;
+            d = Self::add(d, Self::avoid(q.avoid.g2(self.c_avoid, p.agent)));
         }
-        let f = self.params.forward;
-        match self.params.combine {
-            // mean over the three behaviours of (f + d_i) = f + sum(d_i) / 3
-            Combine::Mean => WheelCommand {
-                left: f + dl * (1.0 / 3.0),
-                right: f + dr * (1.0 / 3.0),
-            },
-            Combine::Sum => WheelCommand {
-                left: f + dl,
-                right: f + dr,
-            },
-        }
+        self.command(d)
     }
 }
 
