@@ -1,5 +1,5 @@
 //! Metrics and statistics for the Battle of the Exes, computed exactly as Hawkins & Goldstone
-//! (2016) computed them (SPEC sections 7 and 8): efficiency, fairness, stability (order-2 Markov
+//! (2016) computed them in their analysis (github hawkrobe/socialConventions): efficiency, fairness, stability (order-2 Markov
 //! surprisal, outcome vs direction encoding chosen by median), adaptive reliance, mean and
 //! standard error, and the Kruskal-Wallis and Mann-Whitney tests.
 //!
@@ -139,27 +139,34 @@ impl Encoding {
 /// A dyad's stability: the surprisal values of the encoding with the lower median.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DyadStability {
-    /// The kept encoding. When both medians are equal the outcome encoding is kept (our choice;
-    /// the values then usually coincide).
+    /// The kept encoding. When both medians are equal the direction encoding is kept, as in the
+    /// original analysis (see [`DyadStability::new`]).
     pub encoding: Encoding,
     /// The kept per-window surprisals, bits.
     pub values: Vec<f64>,
 }
 
 impl DyadStability {
-    /// Score both encodings and keep the one whose median surprisal is lower.
+    /// Score both encodings and keep the one whose median surprisal is lower; on equal medians
+    /// keep the direction encoding.
+    ///
+    /// This is the rule of Hawkins & Goldstone's analysis (github hawkrobe/socialConventions,
+    /// `analysis.py`, `get_big_surp`, lines 410-421 at commit b8dac8d): `if np.median(surp1) <
+    /// np.median(surp2)` keeps the outcome series `surp1`, and the `else` branch, taken on a tie,
+    /// keeps the direction series `surp2`. A NaN median (too short a sequence) also falls to the
+    /// direction encoding there, as here.
     pub fn new(outcome: &[Code], direction: &[Code]) -> Self {
         let so = surprisals(outcome);
         let sd = surprisals(direction);
-        if median(&sd) < median(&so) {
-            Self {
-                encoding: Encoding::Direction,
-                values: sd,
-            }
-        } else {
+        if median(&so) < median(&sd) {
             Self {
                 encoding: Encoding::Outcome,
                 values: so,
+            }
+        } else {
+            Self {
+                encoding: Encoding::Direction,
+                values: sd,
             }
         }
     }
@@ -279,9 +286,34 @@ mod tests {
         assert!(median(&surprisals(&direction)) < median(&surprisals(&outcome)));
         let s = DyadStability::new(&direction, &outcome);
         assert_eq!(s.encoding, Encoding::Outcome);
-        // Equal medians keep the outcome encoding.
+    }
+
+    #[test]
+    fn equal_medians_keep_the_direction_encoding() {
+        // A hand-made dyad whose encodings have different surprisals but the same median.
+        // Outcome A A A A B A A A, windows AA->A, AA->A, AA->B, AB->A, BA->A with c(AA) = 3:
+        // [p(2, 3), p(2, 3), p(1, 3), p(1, 1), p(1, 1)], with p(n, c) = -log2((n + 1/3) / (c + 1)).
+        // Direction A B A B A B B A, windows AB->A, BA->B, AB->A, BA->B, AB->B with c(AB) = 3,
+        // c(BA) = 2: [p(2, 3), p(2, 2), p(2, 3), p(2, 2), p(1, 3)]. Both medians are p(2, 3).
+        let p = |n: f64, c: f64| -((n + 1.0 / 3.0) / (c + 1.0)).log2();
+        let outcome = [A, A, A, A, B, A, A, A];
+        let direction = [A, B, A, B, A, B, B, A];
+        let so = surprisals(&outcome);
+        let sd = surprisals(&direction);
+        let want_o = [p(2., 3.), p(2., 3.), p(1., 3.), p(1., 1.), p(1., 1.)];
+        let want_d = [p(2., 3.), p(2., 2.), p(2., 3.), p(2., 2.), p(1., 3.)];
+        for (v, w) in so.iter().zip(want_o).chain(sd.iter().zip(want_d)) {
+            close(*v, w);
+        }
+        assert_eq!(median(&so), p(2., 3.));
+        assert_eq!(median(&sd), p(2., 3.));
+        let s = DyadStability::new(&outcome, &direction);
+        assert_eq!(s.encoding, Encoding::Direction);
+        assert_eq!(s.values, sd);
+        assert_ne!(s.mean(), MeanSe::of(&so).mean);
+        // A strictly lower outcome median keeps the outcome encoding.
         assert_eq!(
-            DyadStability::new(&direction, &direction).encoding,
+            DyadStability::new(&[A; 8], &direction).encoding,
             Encoding::Outcome
         );
     }
