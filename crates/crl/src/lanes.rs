@@ -316,9 +316,10 @@ impl<'w, 'm> Batch<'w, 'm> {
                     .flatten()
                 {
                     Some(r) => (r, lane.step),
-                    None if lane.step == world.max_steps => {
-                        (Resolution::tie(true), world.max_steps)
-                    }
+                    None if lane.step == world.max_steps => (
+                        Resolution::timed_out(pos, &world.arena, world.sensors.range),
+                        world.max_steps,
+                    ),
                     None => continue,
                 };
                 lane.run.end_play(&lane.play, end.0, end.1, &mut ());

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
+use crl_game::TimeoutKind;
 use crl_metrics::{Code, DyadStability};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -331,6 +332,8 @@ struct RoundIn {
     dyad: u32,
     outcome: String,
     direction: String,
+    timeout: bool,
+    timeout_kind: String,
 }
 
 #[derive(Deserialize)]
@@ -403,6 +406,21 @@ pub fn accumulate(
             |s: &str| Code::parse(s).ok_or_else(|| bad(rounds, format!("code `{s}`: A, B or T")));
         out.push(code(&row.outcome)?);
         dir.push(code(&row.direction)?);
+        let a = &mut accs[key.0];
+        match (row.timeout, TimeoutKind::parse(&row.timeout_kind)) {
+            (true, Some(TimeoutKind::Escape)) => a.escapes += 1,
+            (true, Some(TimeoutKind::Standoff)) => a.standoffs += 1,
+            (false, None) if row.timeout_kind.is_empty() => {}
+            _ => {
+                return Err(bad(
+                    rounds,
+                    format!(
+                        "timeout {} with timeout_kind `{}`: a timed-out round is `escape` or `standoff`, any other round empty",
+                        row.timeout, row.timeout_kind
+                    ),
+                ));
+            }
+        }
     }
     flush(cur, &mut out, &mut dir, &mut accs);
     Ok(accs)
@@ -611,5 +629,55 @@ mod tests {
         for bad in ["0/3", "4/3", "a/b", "3", "1/0"] {
             assert!(Shard::parse(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn escapes_and_standoffs_are_counted_from_rounds_csv() {
+        let exp = Experiment::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+            &[],
+        )
+        .unwrap();
+        let jobs = crate::run::jobs_of(&exp);
+        let dir = std::env::temp_dir().join(format!("crl-results-kinds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (rounds, dyads) = (dir.join("rounds.csv"), dir.join("dyads.csv"));
+        let head = "condition,dyad,round,high_at,action_1,action_2,state_1,state_2,payoff_1,payoff_2,outcome,direction,steps,replays,timeout,timeout_kind\n";
+        let row = |c: &str, d: u32, r: u32, timeout: bool, kind: &str| {
+            format!("{c},{d},{r},top,none,none,tie,tie,0,0,T,T,9,0,{timeout},{kind}\n")
+        };
+        let mut text = head.to_string();
+        text += &row("high-dynamic", 0, 1, true, "escape");
+        text += &row("high-dynamic", 0, 2, true, "escape");
+        text += &row("high-dynamic", 0, 3, false, "");
+        text += &row("high-dynamic", 1, 1, true, "standoff");
+        text += &row("low-dynamic", 0, 1, true, "escape");
+        std::fs::write(&rounds, &text).unwrap();
+        std::fs::write(
+            &dyads,
+            "condition,efficiency,fairness,reliance_1,reliance_2,timeouts,replays\n\
+             high-dynamic,0,1,0,0,2,0\nhigh-dynamic,0,1,0,0,1,0\nlow-dynamic,0,1,0,0,1,0\n",
+        )
+        .unwrap();
+        let accs = accumulate(&rounds, &dyads, &jobs).unwrap();
+        let at = |name: &str| &accs[jobs.iter().position(|j| j.cond.name == name).unwrap()];
+        let kinds = |name: &str| (at(name).timeouts, at(name).escapes, at(name).standoffs);
+        assert_eq!(kinds("high-dynamic"), (3, 2, 1));
+        assert_eq!(kinds("low-dynamic"), (1, 1, 0));
+        assert_eq!(kinds("high-ballistic"), (0, 0, 0));
+        // A kind on a round that did not time out, none on one that did, or an unknown word.
+        for (timeout, kind) in [(false, "escape"), (true, ""), (true, "stand-off")] {
+            std::fs::write(
+                &rounds,
+                format!("{head}{}", row("high-dynamic", 0, 1, timeout, kind)),
+            )
+            .unwrap();
+            let e = accumulate(&rounds, &dyads, &jobs).unwrap_err().to_string();
+            assert!(
+                e.contains("rounds.csv") && e.contains("`escape` or `standoff`"),
+                "{e}"
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

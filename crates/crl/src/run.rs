@@ -116,6 +116,8 @@ struct RoundRow<'a> {
     steps: u32,
     replays: u32,
     timeout: bool,
+    /// `escape` or `standoff` for a round that timed out, empty otherwise.
+    timeout_kind: &'static str,
 }
 
 /// One row of `dyads.csv`.
@@ -638,6 +640,7 @@ fn write_dyad(
                 steps: r.steps,
                 replays: r.replays,
                 timeout: r.timeout,
+                timeout_kind: r.timeout_kind.map_or("", |k| k.as_str()),
             })
             .map_err(csv_err("rounds.csv"))?;
     }

@@ -75,6 +75,10 @@ pub struct ConditionAccumulator {
     pub replays: u64,
     /// Counted rounds that ended by timeout.
     pub timeouts: u64,
+    /// Timed-out counted rounds that were escapes (`rounds.csv` `timeout_kind`).
+    pub escapes: u64,
+    /// Timed-out counted rounds that were standoffs.
+    pub standoffs: u64,
 }
 
 impl ConditionAccumulator {

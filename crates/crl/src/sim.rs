@@ -9,7 +9,7 @@
 
 use crl_adaptive::{Action, Learner, NoLearner, State, Transition};
 use crl_body::{DriveParams, Pose, Reads, SensorParams, resolve_contact, sense, step_drive};
-use crl_game::{Arena, Layout, Location, Payoffs, Resolution, TimeoutPolicy, judge};
+use crl_game::{Arena, Layout, Location, Payoffs, Resolution, TimeoutKind, TimeoutPolicy, judge};
 use crl_inhibitor::{Inhibitor, PaperBridge};
 use crl_reactive::{Braitenberg, Controller, ForwardOnly, Inhibition, ReactiveController};
 use glam::DVec2;
@@ -331,7 +331,11 @@ impl Steps<'_> {
                 return (r, step);
             }
         }
-        (Resolution::tie(true), world.max_steps)
+        let pos = [poses[0].position, poses[1].position];
+        (
+            Resolution::timed_out(pos, &world.arena, world.sensors.range),
+            world.max_steps,
+        )
     }
 }
 
@@ -358,6 +362,8 @@ pub struct RoundRecord {
     pub replays: u32,
     /// Whether it ended by timeout.
     pub timeout: bool,
+    /// Escape or standoff, for a round that ended by timeout (`None` otherwise).
+    pub timeout_kind: Option<TimeoutKind>,
 }
 
 /// A learner's snapshot at the end of a dyad: `P(a|s)` per state and `V(s)`.
@@ -532,6 +538,7 @@ impl<'w> DyadRun<'w> {
             steps,
             replays: self.replays,
             timeout: res.timeout,
+            timeout_kind: res.timeout_kind,
         });
         self.state = next;
         if self.rounds as usize - (self.round as usize) <= CONVERGENCE_WINDOW {

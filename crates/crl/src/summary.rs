@@ -48,6 +48,10 @@ pub struct ConditionSummary {
     pub replays: u64,
     /// Counted rounds ending by timeout.
     pub timeouts: u64,
+    /// Timeouts with both bodies beyond the sensor range from both spots.
+    pub escapes: u64,
+    /// The other timeouts.
+    pub standoffs: u64,
     /// Dyads whose stability was kept in the direction encoding.
     pub direction_encoding_dyads: usize,
 }
@@ -124,6 +128,8 @@ impl ConditionSummary {
             adaptive_reliance: m.adaptive_reliance,
             replays: acc.replays,
             timeouts: acc.timeouts,
+            escapes: acc.escapes,
+            standoffs: acc.standoffs,
             direction_encoding_dyads: acc.direction_kept,
         }
     }
@@ -302,6 +308,7 @@ impl Summary {
                 ms(&c.adaptive_reliance)
             );
         }
+        s += &self.timeout_section();
         let pairs: Vec<&TestEntry> = self
             .tests
             .iter()
@@ -378,6 +385,29 @@ H, tie-corrected; p from chi-squared with groups - 1 degrees of freedom.
                     pv(t.p)
                 );
             }
+        }
+        s
+    }
+
+    /// The report's table of timeouts, model conditions only (the human data has no timeouts):
+    /// counted rounds that timed out, split into escapes and standoffs, and replays.
+    fn timeout_section(&self) -> String {
+        let model: Vec<&ConditionSummary> = self
+            .conditions
+            .iter()
+            .filter(|c| c.model != "human")
+            .collect();
+        if model.is_empty() {
+            return String::new();
+        }
+        let mut s = String::from(
+            "\n## Timeouts\n\nCounted rounds that ran out of time: escapes (both agents beyond the sensor range from both spots) and standoffs (the others); replays are plays that timed out and were played again.\n\n| condition | timeouts | escapes | standoffs | replays |\n|---|---|---|---|---|\n",
+        );
+        for c in model {
+            s += &format!(
+                "| {} | {} | {} | {} | {} |\n",
+                c.name, c.timeouts, c.escapes, c.standoffs, c.replays
+            );
         }
         s
     }

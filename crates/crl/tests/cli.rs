@@ -65,8 +65,37 @@ fn run_writes_every_output_and_the_same_bytes_at_any_thread_count() {
     let rounds = std::fs::read_to_string(a.join("rounds.csv")).unwrap();
     assert_eq!(rounds.lines().count(), 1 + 6 * 220);
     assert!(rounds.starts_with(
-        "condition,dyad,round,high_at,action_1,action_2,state_1,state_2,payoff_1,payoff_2,outcome,direction,steps,replays,timeout\n"
+        "condition,dyad,round,high_at,action_1,action_2,state_1,state_2,payoff_1,payoff_2,outcome,direction,steps,replays,timeout,timeout_kind\n"
     ));
+    // timeout_kind is `escape` or `standoff` exactly on the rows that timed out, and the
+    // summary's counts are those of the file.
+    let s = std::fs::read_to_string(a.join("summary.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&s).unwrap();
+    let mut escapes_seen = 0;
+    for c in json["conditions"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        let (mut t, mut e, mut st) = (0, 0, 0);
+        for line in rounds
+            .lines()
+            .skip(1)
+            .filter(|l| l.starts_with(&format!("{name},")))
+        {
+            let f: Vec<&str> = line.split(',').collect();
+            match (f[14], f[15]) {
+                ("true", "escape") => (t, e) = (t + 1, e + 1),
+                ("true", "standoff") => (t, st) = (t + 1, st + 1),
+                ("false", "") => {}
+                other => panic!("{name}: timeout and kind {other:?}"),
+            }
+        }
+        assert_eq!(c["timeouts"], t, "{name}");
+        assert_eq!(c["escapes"], e, "{name}");
+        assert_eq!(c["standoffs"], st, "{name}");
+        escapes_seen += e;
+    }
+    assert!(escapes_seen > 0);
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("| condition | timeouts | escapes | standoffs | replays |"));
     let dyads = std::fs::read_to_string(a.join("dyads.csv")).unwrap();
     assert_eq!(dyads.lines().count(), 1 + 4 * 6);
     // The summary has the schema's keys.

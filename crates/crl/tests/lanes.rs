@@ -110,3 +110,53 @@ fn a_chunk_mixing_controllers_keeps_every_record() {
         assert_eq!(*rec, simulate_dyad(&world, make(d), 10, d, seed, &mut ()));
     }
 }
+
+/// The timed-out rounds of `exp`'s dynamic conditions, both ways: `(escapes, standoffs)`, after
+/// checking that each loop classifies every timeout, and only timeouts, the same way.
+fn timeout_kinds(exp: &Experiment, dyads: u32, rounds: u32) -> (usize, usize) {
+    use crl_game::TimeoutKind;
+    same_records(exp, dyads, rounds);
+    let reg = Registry::builtin();
+    let (mut escapes, mut standoffs) = (0, 0);
+    for c in &exp.conditions {
+        let world = World::new(exp, c);
+        let list: Vec<(u32, u64)> = (0..dyads).map(|d| (d, 1000 + d as u64)).collect();
+        let mut make = |_: u32| build_agents(exp, c, &reg).unwrap();
+        let side = simulate_dyads(&world, &list, rounds, &mut make);
+        for (rec, &(d, seed)) in side.iter().zip(&list) {
+            let one = simulate_dyad(&world, make(d), rounds, d, seed, &mut ());
+            assert_eq!(*rec, one, "{}: dyad {d}", c.name);
+            for r in &rec.rounds {
+                assert_eq!(r.timeout, r.timeout_kind.is_some(), "{}: {r:?}", c.name);
+                match r.timeout_kind {
+                    Some(TimeoutKind::Escape) => escapes += 1,
+                    Some(TimeoutKind::Standoff) => standoffs += 1,
+                    None => {}
+                }
+            }
+        }
+    }
+    (escapes, standoffs)
+}
+
+#[test]
+fn timeout_kinds_side_by_side_equal_one_by_one() {
+    // The paper's timeout: the dynamic timeouts are escapes.
+    let (e, _) = timeout_kinds(&load("paper.toml", &[]), LANES as u32 + 2, 30);
+    assert!(e > 0, "no escape in the paper's conditions");
+    // Rounds of 0.3 s: time runs out while the bodies are still near their starts, standoffs;
+    // with replays, plays are classified and then replayed.
+    let (_, s) = timeout_kinds(
+        &load(
+            "paper.toml",
+            &[
+                "rounds.timeout_s=0.3",
+                "rounds.timeout_policy=replay",
+                "rounds.max_replays=1",
+            ],
+        ),
+        LANES as u32 + 2,
+        12,
+    );
+    assert!(s > 0, "no standoff in 0.3 s rounds");
+}

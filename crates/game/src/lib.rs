@@ -186,6 +186,10 @@ pub struct Resolution {
     pub spots: [Option<Location>; 2],
     /// Whether the round ended by timeout rather than a reach.
     pub timeout: bool,
+    /// What kind of timeout it was, classified where the bodies stood when time ran out; `None`
+    /// when the round ended by a reach (or a timeout was built without positions by
+    /// [`Resolution::tie`]).
+    pub timeout_kind: Option<TimeoutKind>,
 }
 
 impl Resolution {
@@ -196,6 +200,16 @@ impl Resolution {
             high_winner: None,
             spots: [None; 2],
             timeout,
+            timeout_kind: None,
+        }
+    }
+
+    /// A round that ran out of time with the bodies at `pos`: a tie (both get 0), its kind
+    /// classified by [`TimeoutKind::classify`].
+    pub fn timed_out(pos: [DVec2; 2], arena: &Arena, sensor_range: f64) -> Self {
+        Self {
+            timeout_kind: Some(TimeoutKind::classify(pos, arena, sensor_range)),
+            ..Self::tie(true)
         }
     }
 
@@ -227,6 +241,7 @@ impl Resolution {
             high_winner: Some(high_winner),
             spots,
             timeout: false,
+            timeout_kind: None,
         }
     }
 }
@@ -286,6 +301,51 @@ pub fn matrix_game(choice: [Location; 2], layout: &Layout, payoffs: &Payoffs) ->
         Resolution::tie(false)
     } else {
         Resolution::split(0, choice[0], layout, payoffs)
+    }
+}
+
+/// Why a round ran out of time, judged from where the two bodies are when it does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeoutKind {
+    /// Both bodies are beyond the sensor range from both spots: neither senses a spot any more,
+    /// so nothing pulls either back (on the open plane they have driven off for good).
+    Escape,
+    /// Any other timeout: at least one body still senses at least one spot, yet no one reached.
+    Standoff,
+}
+
+impl TimeoutKind {
+    /// Classify a timeout with the bodies' centres at `pos`. A body is beyond the range from a
+    /// spot when its squared distance is at least `sensor_range^2`, the test by which a
+    /// proximity sensor reads nothing (`crl_body::sense_pair`).
+    pub fn classify(pos: [DVec2; 2], arena: &Arena, sensor_range: f64) -> TimeoutKind {
+        let r2 = sensor_range * sensor_range;
+        let blind = |p: DVec2| {
+            (p.distance_squared(arena.top) >= r2) & (p.distance_squared(arena.bottom) >= r2)
+        };
+        if blind(pos[0]) & blind(pos[1]) {
+            TimeoutKind::Escape
+        } else {
+            TimeoutKind::Standoff
+        }
+    }
+
+    /// Name as written in `rounds.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TimeoutKind::Escape => "escape",
+            TimeoutKind::Standoff => "standoff",
+        }
+    }
+
+    /// Parse a name written by [`TimeoutKind::as_str`].
+    pub fn parse(s: &str) -> Option<TimeoutKind> {
+        match s {
+            "escape" => Some(TimeoutKind::Escape),
+            "standoff" => Some(TimeoutKind::Standoff),
+            _ => None,
+        }
     }
 }
 
@@ -358,6 +418,55 @@ mod tests {
         assert_eq!(r.top_taker(), Some(1));
         let r = judge([DVec2::new(-0.3, 5.2), DVec2::new(0.3, 5.2)], &l, &a, &p).unwrap();
         assert!(r.is_tie());
+    }
+
+    #[test]
+    fn timeouts_classified_on_hand_placed_positions() {
+        // Spots at (0, 5.2) and (0, 0.2), range 6.5: a body is blind to both beyond 6.5 of each.
+        let a = Arena::default();
+        let range = 6.5;
+        let k = |p: [(f64, f64); 2]| {
+            TimeoutKind::classify(
+                [DVec2::new(p[0].0, p[0].1), DVec2::new(p[1].0, p[1].1)],
+                &a,
+                range,
+            )
+        };
+        // Both far off to the sides: 10 from the top spot's axis and farther from both.
+        assert_eq!(k([(-10.0, 2.7), (10.0, 2.7)]), TimeoutKind::Escape);
+        // Both far above: (0, 11.8) is 6.6 from the top spot and 11.6 from the bottom one.
+        assert_eq!(k([(0.0, 11.8), (0.0, -6.4)]), TimeoutKind::Escape);
+        // Exactly at the range counts as beyond it (the sensor reads nothing there): spots at
+        // (0, 4) and (0, 0), range 2, bodies at (0, 6) and (0, -2), every distance exact.
+        let exact = Arena {
+            top: DVec2::new(0.0, 4.0),
+            bottom: DVec2::ZERO,
+            ..a
+        };
+        let at = |y0: f64, y1: f64| {
+            TimeoutKind::classify([DVec2::new(0.0, y0), DVec2::new(0.0, y1)], &exact, 2.0)
+        };
+        assert_eq!(at(6.0, -2.0), TimeoutKind::Escape);
+        assert_eq!(at(5.999, -2.0), TimeoutKind::Standoff);
+        assert_eq!(at(6.0, -1.999), TimeoutKind::Standoff);
+        // One body just inside the range of the top spot: a standoff.
+        assert_eq!(k([(0.0, 11.6), (0.0, -6.4)]), TimeoutKind::Standoff);
+        // One escaped, the other between the spots: a standoff.
+        assert_eq!(k([(-10.0, 2.7), (0.5, 2.7)]), TimeoutKind::Standoff);
+        // Both near the spots (pushing at each other): a standoff.
+        assert_eq!(k([(0.0, 4.0), (0.0, 1.4)]), TimeoutKind::Standoff);
+        // A shorter range turns the same positions into an escape: 2.7 from both spots >= 2.5.
+        let p = [DVec2::new(-2.7, 2.7), DVec2::new(2.7, 2.7)];
+        assert_eq!(TimeoutKind::classify(p, &a, 2.5), TimeoutKind::Escape);
+        assert_eq!(TimeoutKind::classify(p, &a, 6.5), TimeoutKind::Standoff);
+        let r = Resolution::timed_out(p, &a, 2.5);
+        assert!(r.timeout && r.is_tie());
+        assert_eq!(r.payoffs, [0.0, 0.0]);
+        assert_eq!(r.timeout_kind, Some(TimeoutKind::Escape));
+        for t in [TimeoutKind::Escape, TimeoutKind::Standoff] {
+            assert_eq!(TimeoutKind::parse(t.as_str()), Some(t));
+        }
+        assert_eq!(TimeoutKind::parse(""), None);
     }
 
     #[test]
