@@ -68,6 +68,9 @@ struct Common {
     /// Override a parameter, KEY=VALUE (repeatable). For `sweep`, KEY=V1,V2,... sweeps it.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Run exactly the model of a preset: ref-2017, paper-linear, or a preset file (.toml).
+    #[arg(long, value_name = "NAME|FILE")]
+    preset: Option<String>,
     /// Overwrite existing results.
     #[arg(long)]
     force: bool,
@@ -109,6 +112,7 @@ fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
     o.seed = c.seed;
     o.threads = c.threads;
     o.force = c.force;
+    o.preset = c.preset.clone();
     if !grid {
         o.set = c.set.clone();
     }
@@ -228,6 +232,15 @@ fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), Str
     }
     if let Some(s) = c.seed {
         args.extend(["--seed".into(), s.to_string()]);
+    }
+    if let Some(p) = &c.preset {
+        // A preset file by its absolute path: the tasks run from their own folder.
+        let p = std::fs::canonicalize(p)
+            .ok()
+            .filter(|_| p.ends_with(".toml") || p.contains('/'))
+            .map(|a| a.display().to_string())
+            .unwrap_or_else(|| p.clone());
+        args.extend(["--preset".into(), p]);
     }
     for s in &c.set {
         args.extend(["--set".into(), s.clone()]);

@@ -54,7 +54,70 @@ pub enum ConfigError {
         /// Why it was refused.
         reason: String,
     },
+    /// The preset named cannot be found or read, or holds what a preset may not.
+    #[error("{file}: preset `{preset}`: {reason}")]
+    Preset {
+        /// The experiment file.
+        file: PathBuf,
+        /// The preset as named.
+        preset: String,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// Explicit keys of the experiment file or of `--set` give a preset's keys other values.
+    #[error(
+        "{file}: preset `{preset}` conflicts with {} explicit key(s): {}. A preset gives exactly its model: drop these keys (or give them the preset's values), or drop the preset",
+        conflicts.len(),
+        conflicts.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+    )]
+    PresetConflict {
+        /// The experiment file.
+        file: PathBuf,
+        /// The preset in force.
+        preset: String,
+        /// Every conflicting key, in key order (file keys first, then `--set` ones).
+        conflicts: Vec<PresetConflict>,
+    },
 }
+
+/// One explicit key that disagrees with the preset in force.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PresetConflict {
+    /// Dotted key.
+    pub key: String,
+    /// The explicit value, as TOML.
+    pub value: String,
+    /// Where it was given: `FILE:LINE:COLUMN` (or `FILE`) for a key of the file, `--set`.
+    pub at: String,
+    /// The preset's value, as TOML.
+    pub preset_value: String,
+}
+
+impl std::fmt::Display for PresetConflict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}` = {} ({}) but the preset has {}",
+            self.key, self.value, self.at, self.preset_value
+        )
+    }
+}
+
+/// The presets shipped with crl, by name: the files of `experiments/presets/`, built into the
+/// binary so that a name works from any folder. The files are the single source of their values.
+pub const PRESETS: [(&str, &str); 2] = [
+    (
+        "ref-2017",
+        include_str!("../../../experiments/presets/ref-2017.toml"),
+    ),
+    (
+        "paper-linear",
+        include_str!("../../../experiments/presets/paper-linear.toml"),
+    ),
+];
+
+/// The model sections a preset may hold (of `adaptive`, only `actor-critic`).
+pub const PRESET_SECTIONS: [&str; 5] = ["arena", "body", "sensors", "reactive", "adaptive"];
 
 /// `[experiment]`: name and seed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -168,13 +231,16 @@ impl Default for SensorSection {
     }
 }
 
-/// `[reactive]`: the preset, then the values that override it. After loading every override is
-/// filled with the preset's value, so the resolved file shows every gain in force.
+/// `[reactive]`: the preset in force, if any, and the Braitenberg values. After loading every
+/// value is filled (from the preset's file, else the defaults, which are ref-2017's), so the
+/// resolved file shows every gain in force.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReactiveSection {
-    /// `ref-2017` (default) or `paper-linear`.
-    pub preset: Preset,
+    /// The preset in force: a shipped name (`ref-2017`, `paper-linear`) or the path of a preset
+    /// file (absolute once resolved). `None`: no preset, the defaults.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
     /// Forward constant f. Default 0.3.
     pub forward: Option<f64>,
     /// `mean` or `sum`. Default from the preset.
@@ -194,7 +260,7 @@ pub struct ReactiveSection {
 impl Default for ReactiveSection {
     fn default() -> Self {
         Self {
-            preset: Preset::Ref2017,
+            preset: None,
             forward: None,
             combine: None,
             scale_with_stakes: true,
@@ -240,9 +306,10 @@ impl BehaviourSection {
 }
 
 impl ReactiveSection {
-    /// The resolved Braitenberg parameters.
+    /// The resolved Braitenberg parameters: the values given, the defaults (ref-2017's) for the
+    /// others. A preset's values arrive as given values (its file is merged in when loading).
     pub fn params(&self) -> BraitenbergParams {
-        let base = self.preset.params();
+        let base = Preset::Ref2017.params();
         BraitenbergParams {
             forward: self.forward.unwrap_or(base.forward),
             seek_high: self.seek_high.apply(base.seek_high),
@@ -441,7 +508,33 @@ impl Experiment {
             message: e.to_string().trim_end().to_string(),
         };
         let mut exp: Experiment = toml::from_str(text).map_err(parse_err)?;
-        if !overrides.is_empty() {
+        // `reactive.preset=...` (and `--preset`, which is passed as one) chooses the preset; it
+        // is resolved against the working folder, the file's own key against the file's folder.
+        let (presets, overrides): (Vec<&String>, Vec<&String>) =
+            overrides.iter().partition(|o| is_preset_override(o));
+        let overrides: Vec<String> = overrides.into_iter().cloned().collect();
+        let mut chosen: Option<(String, PathBuf)> = None;
+        for o in presets {
+            let raw = o.split_once('=').map(|(_, v)| v.trim()).unwrap_or_default();
+            let name = match parse_value(raw) {
+                toml::Value::String(s) => s,
+                _ => raw.to_owned(),
+            };
+            if let Some((first, _)) = &chosen
+                && first != &name
+            {
+                return Err(ConfigError::Override {
+                    arg: o.clone(),
+                    reason: format!("a second preset; `{first}` is already chosen"),
+                });
+            }
+            chosen = Some((name, PathBuf::new()));
+        }
+        let file_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let chosen = chosen.or_else(|| exp.reactive.preset.clone().map(|p| (p, file_dir)));
+        if let Some((reference, base)) = chosen {
+            exp = with_preset(text, path, &reference, &base, &overrides)?;
+        } else if !overrides.is_empty() {
             // Keys are checked against the default-filled document (so every parameter can be
             // named) but written into the file as given, so that `reactive.preset=paper-linear`
             // still re-fills the gains that the file did not set.
@@ -455,7 +548,7 @@ impl Experiment {
             filled.reactive.fill();
             let filled = to_doc(&filled)?;
             let mut doc = to_doc(&exp)?;
-            for o in overrides {
+            for o in &overrides {
                 apply_override(&filled, &mut doc, o)?;
             }
             exp = doc
@@ -797,6 +890,210 @@ pub fn apply_override(
     }
 }
 
+/// Whether an override chooses the preset (`reactive.preset=...`, also how `--preset` arrives).
+pub fn is_preset_override(o: &str) -> bool {
+    o.split_once('=')
+        .is_some_and(|(k, _)| k.trim() == "reactive.preset")
+}
+
+/// The preset `reference` names: `(name to record, its TOML text, how to name it in messages)`.
+/// A shipped name comes from [`PRESETS`]; anything else that looks like a file (ends in `.toml`
+/// or has a path separator) is read from `base.join(reference)` and recorded by its absolute
+/// path.
+fn preset_source(reference: &str, base: &Path) -> Result<(String, String, String), String> {
+    if let Some((n, t)) = PRESETS.iter().find(|(n, _)| *n == reference) {
+        return Ok((
+            n.to_string(),
+            t.to_string(),
+            format!("experiments/presets/{n}.toml"),
+        ));
+    }
+    let is_file = reference.ends_with(".toml")
+        || reference.contains('/')
+        || reference.contains(std::path::MAIN_SEPARATOR);
+    if !is_file {
+        let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+        return Err(format!(
+            "no such preset; the presets are {}, or give the path of a preset file (.toml)",
+            names.join(", ")
+        ));
+    }
+    let p = base.join(reference);
+    let text =
+        std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+    let abs = std::fs::canonicalize(&p).unwrap_or(p);
+    let label = abs.display().to_string();
+    Ok((label.clone(), text, label))
+}
+
+/// Every leaf of a TOML document by its dotted key (arrays are leaves).
+fn flatten(v: &toml::Value, prefix: &str, out: &mut BTreeMap<String, toml::Value>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(x, &key, out);
+            }
+        }
+        _ => {
+            out.insert(prefix.to_owned(), v.clone());
+        }
+    }
+}
+
+/// Whether two TOML values are the same value (an integer equals the float of its value).
+fn same(a: &toml::Value, b: &toml::Value) -> bool {
+    use toml::Value::{Array, Float, Integer, Table};
+    match (a, b) {
+        (Integer(x), Float(y)) | (Float(y), Integer(x)) => *x as f64 == *y,
+        (Array(x), Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q)),
+        (Table(x), Table(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// Write `src` into `dst`, table by table; `src` wins where both give a value.
+fn merge_into(dst: &mut toml::Value, src: toml::Value) {
+    match (dst, src) {
+        (toml::Value::Table(d), toml::Value::Table(s)) => {
+            for (k, v) in s {
+                match d.get_mut(&k) {
+                    Some(x) if x.is_table() && v.is_table() => merge_into(x, v),
+                    _ => {
+                        d.insert(k, v);
+                    }
+                }
+            }
+        }
+        (d, s) => *d = s,
+    }
+}
+
+/// Load an experiment under the preset `reference`.
+///
+/// Precedence: the defaults, under the preset, under the keys the file gives, under `--set`. A
+/// preset gives exactly its model: every explicit key (of the file or of `--set`) that the preset
+/// also gives must have the preset's value, or the load fails naming each conflicting key, where
+/// it was given, and both values. Keys the preset does not hold (the rounds, the learners, the
+/// conditions, ...) are free.
+fn with_preset(
+    text: &str,
+    path: &Path,
+    reference: &str,
+    base: &Path,
+    overrides: &[String],
+) -> Result<Experiment, ConfigError> {
+    let fail = |reason: String| ConfigError::Preset {
+        file: path.to_owned(),
+        preset: reference.to_owned(),
+        reason,
+    };
+    let (name, ptext, label) = preset_source(reference, base).map_err(fail)?;
+    // The preset on its own: TOML, known keys with values of the right type, model sections only.
+    toml::from_str::<Experiment>(&ptext)
+        .map_err(|e| fail(format!("{label}: {}", e.to_string().trim_end())))?;
+    let ptable: toml::Table = ptext
+        .parse()
+        .map_err(|e: toml::de::Error| fail(format!("{label}: {}", e.to_string().trim_end())))?;
+    for (k, v) in &ptable {
+        let ok = PRESET_SECTIONS.contains(&k.as_str())
+            && match k.as_str() {
+                "adaptive" => v
+                    .as_table()
+                    .is_some_and(|t| t.keys().all(|x| x == "actor-critic")),
+                "reactive" => v.as_table().is_some_and(|t| !t.contains_key("preset")),
+                _ => v.is_table(),
+            };
+        if !ok {
+            return Err(fail(format!(
+                "{label}: `{k}`: a preset holds only model values: [arena], [body], [sensors], [reactive] (without a preset of its own) and [adaptive.actor-critic]"
+            )));
+        }
+    }
+    let preset_doc = toml::Value::Table(ptable);
+    let mut pflat = BTreeMap::new();
+    flatten(&preset_doc, "", &mut pflat);
+    let parse_err = |e: toml::de::Error| ConfigError::Parse {
+        file: path.to_owned(),
+        message: e.to_string().trim_end().to_string(),
+    };
+    let file_doc = toml::Value::Table(text.parse::<toml::Table>().map_err(parse_err)?);
+    let mut conflicts = Vec::new();
+    let mut conflict = |key: &str, value: &toml::Value, at: String| {
+        if let Some(pv) = pflat.get(key)
+            && !same(value, pv)
+        {
+            conflicts.push(PresetConflict {
+                key: key.to_owned(),
+                value: value.to_string(),
+                at,
+                preset_value: pv.to_string(),
+            });
+        }
+    };
+    let mut fflat = BTreeMap::new();
+    flatten(&file_doc, "", &mut fflat);
+    for (k, v) in &fflat {
+        let at = match locate(text, k) {
+            Some((l, c)) => format!("{}:{l}:{c}", path.display()),
+            None => path.display().to_string(),
+        };
+        conflict(k, v, at);
+    }
+    let mut doc = preset_doc;
+    merge_into(&mut doc, file_doc);
+    if !overrides.is_empty() {
+        let to_err = |e: toml::de::Error| ConfigError::Override {
+            arg: overrides.join(" "),
+            reason: e.to_string().trim_end().to_string(),
+        };
+        let mut filled: Experiment = doc.clone().try_into().map_err(to_err)?;
+        filled.reactive.fill();
+        let schema = toml::Value::try_from(&filled).map_err(|err| ConfigError::Parse {
+            file: path.to_owned(),
+            message: err.to_string(),
+        })?;
+        let mut before = BTreeMap::new();
+        flatten(&doc, "", &mut before);
+        for o in overrides {
+            apply_override(&schema, &mut doc, o)?;
+        }
+        let mut after = BTreeMap::new();
+        flatten(&doc, "", &mut after);
+        for (k, v) in &after {
+            if before.get(k) != Some(v) {
+                conflict(k, v, "--set".into());
+            }
+        }
+    }
+    if !conflicts.is_empty() {
+        return Err(ConfigError::PresetConflict {
+            file: path.to_owned(),
+            preset: name,
+            conflicts,
+        });
+    }
+    // Record the preset in force (a preset may lack a [reactive] section; the file then too).
+    if let toml::Value::Table(t) = &mut doc
+        && let toml::Value::Table(r) = t
+            .entry("reactive")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+    {
+        r.insert("preset".into(), toml::Value::String(name));
+    }
+    doc.try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Override {
+            arg: overrides.join(" "),
+            reason: e.to_string().trim_end().to_string(),
+        })
+}
+
 fn parse_value(raw: &str) -> toml::Value {
     let doc = format!("v = {raw}");
     match doc.parse::<toml::Table>() {
@@ -902,16 +1199,12 @@ dyads = 50
     fn overrides_by_dotted_path() {
         let e = load(
             MIN,
-            &[
-                "body.dt=0.001",
-                "reactive.preset=paper-linear",
-                "condition.0.dyads=3",
-            ],
+            &["reactive.preset=paper-linear", "condition.0.dyads=3"],
         )
         .unwrap();
-        assert_eq!(e.body.dt, 0.001);
         assert_eq!(e.conditions[0].dyads, 3);
-        assert_eq!(e.reactive.preset, Preset::PaperLinear);
+        assert_eq!(load(MIN, &["body.dt=0.001"]).unwrap().body.dt, 0.001);
+        assert_eq!(e.reactive.preset.as_deref(), Some("paper-linear"));
         assert_eq!(e.reactive.params(), Preset::PaperLinear.params());
         let e = load(MIN, &["reactive.seek_high.c=1.5", "body.k_w=10"]).unwrap();
         assert_eq!(e.reactive.params().seek_high.c, 1.5);
@@ -922,5 +1215,175 @@ dyads = 50
         assert!(err.contains("body.dt"), "{err}");
         let err = load(MIN, &["body.dt=fast"]).unwrap_err().to_string();
         assert!(err.contains("dt"), "{err}");
+    }
+
+    /// The keys of the model sections a preset covers, in the default-filled document.
+    fn model_keys(e: &Experiment) -> BTreeMap<String, toml::Value> {
+        let mut e = e.clone();
+        e.reactive.fill();
+        e.reactive.preset = None;
+        let mut all = BTreeMap::new();
+        flatten(&toml::Value::try_from(&e).unwrap(), "", &mut all);
+        all.into_iter()
+            .filter(|(k, _)| {
+                let top = k.split('.').next().unwrap();
+                PRESET_SECTIONS.contains(&top)
+                    && (top != "adaptive" || k.starts_with("adaptive.actor-critic."))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shipped_presets_are_complete_and_agree_with_the_reactive_crate() {
+        let defaults = load(MIN, &[]).unwrap();
+        let keys = model_keys(&defaults);
+        for (name, text, preset) in [
+            ("ref-2017", PRESETS[0].1, Preset::Ref2017),
+            ("paper-linear", PRESETS[1].1, Preset::PaperLinear),
+        ] {
+            // Complete: every model key of the defaults, nothing else.
+            let mut flat = BTreeMap::new();
+            flatten(&toml::Value::Table(text.parse().unwrap()), "", &mut flat);
+            let listed: Vec<&String> = flat.keys().collect();
+            assert_eq!(listed, keys.keys().collect::<Vec<_>>(), "{name}");
+            // The file and crl_reactive's preset give the same Braitenberg parameters.
+            let e = load(MIN, &[&format!("reactive.preset={name}")]).unwrap();
+            assert_eq!(e.reactive.params(), preset.params(), "{name}");
+            assert_eq!(e.reactive.preset.as_deref(), Some(name));
+        }
+        // ref-2017 is the defaults, value for value.
+        let e = load(MIN, &["reactive.preset=ref-2017"]).unwrap();
+        assert_eq!(model_keys(&e), keys);
+        let mut e = e;
+        e.reactive.preset = None;
+        assert_eq!(e, defaults);
+        // paper-linear differs from the defaults only in the reactive section.
+        let e = load(MIN, &["reactive.preset=paper-linear"]).unwrap();
+        let differ: Vec<String> = model_keys(&e)
+            .into_iter()
+            .filter(|(k, v)| !same(v, &keys[k]))
+            .map(|(k, _)| k)
+            .collect();
+        assert!(!differ.is_empty() && differ.iter().all(|k| k.starts_with("reactive.")));
+    }
+
+    #[test]
+    fn a_preset_gives_exactly_its_model_or_names_the_conflicting_keys() {
+        // The file gives two reactive keys that paper-linear sets otherwise, and one it agrees
+        // with; --set gives a third conflicting key and a free one.
+        let text = format!(
+            "{MIN}\n[body]\nk_v = 19.7\n\n[reactive]\nforward = 0.3\ncombine = \"mean\"\navoid = {{ c = 0.6 }}\n"
+        );
+        let err = load(
+            &text,
+            &[
+                "reactive.preset=paper-linear",
+                "reactive.seek_low.k=3",
+                "rounds.timeout_s=2",
+            ],
+        )
+        .unwrap_err();
+        let ConfigError::PresetConflict {
+            preset, conflicts, ..
+        } = &err
+        else {
+            panic!("{err}");
+        };
+        assert_eq!(preset, "paper-linear");
+        let got: Vec<(&str, &str, &str, &str)> = conflicts
+            .iter()
+            .map(|c| {
+                (
+                    c.key.as_str(),
+                    c.value.as_str(),
+                    c.at.as_str(),
+                    c.preset_value.as_str(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("reactive.avoid.c", "0.6", "test.toml:15:1", "1.0"),
+                ("reactive.combine", "\"mean\"", "test.toml:14:1", "\"sum\""),
+                ("reactive.seek_low.k", "3.0", "--set", "0.0"),
+            ]
+        );
+        let msg = err.to_string();
+        assert!(
+            msg.starts_with("test.toml: preset `paper-linear` conflicts with 3 explicit key(s): `reactive.avoid.c` = 0.6 (test.toml:15:1) but the preset has 1.0; "),
+            "{msg}"
+        );
+        assert!(msg.contains("drop these keys"), "{msg}");
+        // Without the conflicting keys: exactly the preset, the free key as given.
+        let e = load(
+            &format!("{MIN}\n[body]\nk_v = 19.7\n"),
+            &["reactive.preset=paper-linear", "rounds.timeout_s=2"],
+        )
+        .unwrap();
+        assert_eq!(e.reactive.params(), Preset::PaperLinear.params());
+        assert_eq!(e.rounds.timeout_s, 2.0);
+        // The same through the file's own key; --set chooses another preset over it.
+        let named = MIN.replace(
+            "[[condition]]",
+            "[reactive]\npreset = \"paper-linear\"\n\n[[condition]]",
+        );
+        let e = load(&named, &[]).unwrap();
+        assert_eq!(e.reactive.params(), Preset::PaperLinear.params());
+        let e = load(&named, &["reactive.preset=ref-2017"]).unwrap();
+        assert_eq!(e.reactive.params(), Preset::Ref2017.params());
+        assert_eq!(e.reactive.preset.as_deref(), Some("ref-2017"));
+        // With no preset, every key is free.
+        let e = load(&text, &["reactive.seek_low.k=3"]).unwrap();
+        assert_eq!(e.reactive.params().seek_low.k, 3.0);
+        assert_eq!(e.reactive.preset, None);
+    }
+
+    #[test]
+    fn presets_by_file_unknown_or_malformed_are_named() {
+        let dir = std::env::temp_dir().join(format!("crl-presets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mine = dir.join("slow.toml");
+        std::fs::write(&mine, "[body]\nk_v = 10.0\n").unwrap();
+        let e = load(MIN, &[&format!("reactive.preset={}", mine.display())]).unwrap();
+        assert_eq!(e.body.k_v, 10.0);
+        let abs = std::fs::canonicalize(&mine).unwrap();
+        assert_eq!(e.reactive.preset.as_deref(), Some(abs.to_str().unwrap()));
+        // The resolved file loads again to the same experiment (a manifest's resolved config).
+        assert_eq!(load(&e.to_toml(), &[]).unwrap(), e);
+        let err = load(MIN, &["reactive.preset=fast"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("preset `fast`") && err.contains("ref-2017, paper-linear"),
+            "{err}"
+        );
+        let err = load(MIN, &["reactive.preset=missing.toml"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("missing.toml: cannot read"), "{err}");
+        for (bad, what) in [
+            ("[rounds]\ntimeout_s = 1.0\n", "`rounds`"),
+            ("[adaptive]\nlearners = [\"a\", \"b\"]\n", "`adaptive`"),
+            ("[reactive]\npreset = \"ref-2017\"\n", "`reactive`"),
+            ("[body]\nspeed = 1.0\n", "speed"),
+        ] {
+            std::fs::write(&mine, bad).unwrap();
+            let err = load(MIN, &[&format!("reactive.preset={}", mine.display())])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("slow.toml") && err.contains(what), "{err}");
+        }
+        let err = load(
+            MIN,
+            &["reactive.preset=ref-2017", "reactive.preset=paper-linear"],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("a second preset"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+        // A resolved shipped preset loads again to the same experiment, without conflict.
+        let e = load(MIN, &["reactive.preset=paper-linear"]).unwrap();
+        assert_eq!(load(&e.to_toml(), &[]).unwrap(), e);
     }
 }

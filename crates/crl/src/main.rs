@@ -38,6 +38,10 @@ enum Command {
         /// Override any parameter by its dotted path, for example body.dt=0.001. Repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Run exactly the model of a preset: a shipped name (ref-2017, paper-linear) or a preset
+        /// file (.toml). Explicit keys that give its values otherwise are refused by name.
+        #[arg(long, value_name = "NAME|FILE")]
+        preset: Option<String>,
         /// Overwrite existing results in --out.
         #[arg(long)]
         force: bool,
@@ -110,7 +114,23 @@ enum Command {
         /// Overrides, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// A preset, as for `run`.
+        #[arg(long, value_name = "NAME|FILE")]
+        preset: Option<String>,
+        /// Print the resolved configuration (TOML, every value in force) instead of a summary line.
+        #[arg(long)]
+        print: bool,
     },
+}
+
+/// The overrides with `--preset P` first, as `reactive.preset=P` (a different preset in
+/// `--set reactive.preset=...` is then refused as a second one).
+fn preset_first(preset: Option<String>, set: Vec<String>) -> Vec<String> {
+    preset
+        .map(|p| format!("reactive.preset={p}"))
+        .into_iter()
+        .chain(set)
+        .collect()
 }
 
 fn main() -> ExitCode {
@@ -144,6 +164,7 @@ fn run(cli: Cli) -> Result<(), String> {
             threads,
             dyads,
             set,
+            preset,
             force,
             quiet,
             resume,
@@ -151,6 +172,7 @@ fn run(cli: Cli) -> Result<(), String> {
             record,
             batch,
         } => {
+            let set = preset_first(preset, set);
             let mut exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             if let Some(s) = seed {
                 exp.experiment.seed = s;
@@ -259,9 +281,19 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
-        Command::Check { config, set } => {
+        Command::Check {
+            config,
+            set,
+            preset,
+            print,
+        } => {
+            let set = preset_first(preset, set);
             let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             check_learners(&exp, &Registry::builtin(), &config)?;
+            if print {
+                print!("{}", exp.to_toml());
+                return Ok(());
+            }
             println!(
                 "{}: ok ({} conditions)",
                 config.display(),

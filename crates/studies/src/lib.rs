@@ -51,6 +51,8 @@ pub struct StudyOptions {
     pub threads: usize,
     /// `KEY=VALUE` overrides of any parameter.
     pub set: Vec<String>,
+    /// A preset (shipped name or preset file) whose model the study runs exactly.
+    pub preset: Option<String>,
     /// Overwrite existing results.
     pub force: bool,
     /// Progress hook for long runs.
@@ -66,6 +68,7 @@ impl StudyOptions {
             seed: None,
             threads: 0,
             set: Vec::new(),
+            preset: None,
             force: false,
             progress: None,
         }
@@ -81,7 +84,12 @@ impl StudyOptions {
 
 /// Load an experiment file with the study's overrides.
 pub fn load(file: &Path, opts: &StudyOptions, extra: &[String]) -> Result<Experiment, StudyError> {
-    let mut set = opts.set.clone();
+    let mut set: Vec<String> = opts
+        .preset
+        .iter()
+        .map(|p| format!("reactive.preset={p}"))
+        .collect();
+    set.extend_from_slice(&opts.set);
     set.extend_from_slice(extra);
     let mut exp = Experiment::load(file, &set)?;
     if let Some(s) = opts.seed {

@@ -204,3 +204,55 @@ fn conventions_of_chosen_dyads() {
     assert!(e.contains("--dyad 7"), "{e}");
     let _ = std::fs::remove_dir_all(&o.out);
 }
+
+#[test]
+fn every_study_loads_its_file_under_the_preset() {
+    let mut o = opts("preset");
+    o.preset = Some("paper-linear".into());
+    for file in ["paper.toml", "ablation.toml", "sweep.toml"] {
+        let exp = crl_studies::load(&experiments().join(file), &o, &[]).unwrap();
+        assert_eq!(
+            exp.reactive.preset.as_deref(),
+            Some("paper-linear"),
+            "{file}"
+        );
+        let resolved = exp.to_toml();
+        assert!(
+            resolved.contains("combine = \"sum\"") && resolved.contains("transfer = \"linear\""),
+            "{file}"
+        );
+    }
+    // A grid over a key the preset leaves free runs; over one it fixes, it is refused by name.
+    let s = crl_studies::sweep(
+        &experiments(),
+        &o,
+        &["rounds.timeout_s=3,4".into()],
+        &Registry::builtin(),
+    )
+    .unwrap();
+    assert_eq!(s.conditions.len(), 2);
+    let e = crl_studies::sweep(
+        &experiments(),
+        &opts("preset-bad"),
+        &["reactive.avoid.k=2,4".into()],
+        &Registry::builtin(),
+    );
+    assert!(e.is_ok(), "no preset: every key is free");
+    let mut bad = opts("preset-conflict");
+    bad.preset = Some("paper-linear".into());
+    let e = crl_studies::sweep(
+        &experiments(),
+        &bad,
+        &["reactive.avoid.k=2,4".into()],
+        &Registry::builtin(),
+    )
+    .expect_err("a grid over a preset's key must be refused")
+    .to_string();
+    assert!(
+        e.contains("preset `paper-linear` conflicts") && e.contains("`reactive.avoid.k` = 2.0"),
+        "{e}"
+    );
+    for d in [o.out, opts("preset-bad").out, bad.out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
