@@ -919,6 +919,11 @@ fn preset_source(reference: &str, base: &Path) -> Result<(String, String, String
         ));
     }
     let p = base.join(reference);
+    match std::fs::metadata(&p) {
+        Ok(m) if !m.is_file() => return Err(format!("{}: not a file", p.display())),
+        Err(e) => return Err(format!("{}: cannot read: {e}", p.display())),
+        Ok(_) => {}
+    }
     let text =
         std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
     let abs = std::fs::canonicalize(&p).unwrap_or(p);
