@@ -896,39 +896,58 @@ pub fn is_preset_override(o: &str) -> bool {
         .is_some_and(|(k, _)| k.trim() == "reactive.preset")
 }
 
-/// The preset `reference` names: `(name to record, its TOML text, how to name it in messages)`.
+/// The preset `reference` names (errors name the experiment `file`).
 /// A shipped name comes from [`PRESETS`]; anything else that looks like a file (ends in `.toml`
 /// or has a path separator) is read from `base.join(reference)` and recorded by its absolute
 /// path.
-fn preset_source(reference: &str, base: &Path) -> Result<(String, String, String), String> {
+fn preset_source(reference: &str, base: &Path, file: &Path) -> Result<PresetSource, ConfigError> {
+    let fail = |reason: String| ConfigError::Preset {
+        file: file.to_owned(),
+        preset: reference.to_owned(),
+        reason,
+    };
     if let Some((n, t)) = PRESETS.iter().find(|(n, _)| *n == reference) {
-        return Ok((
-            n.to_string(),
-            t.to_string(),
-            format!("experiments/presets/{n}.toml"),
-        ));
+        return Ok(PresetSource {
+            name: n.to_string(),
+            text: t.to_string(),
+            label: format!("experiments/presets/{n}.toml"),
+        });
     }
     let is_file = reference.ends_with(".toml")
         || reference.contains('/')
         || reference.contains(std::path::MAIN_SEPARATOR);
     if !is_file {
         let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-        return Err(format!(
+        return Err(fail(format!(
             "no such preset; the presets are {}, or give the path of a preset file (.toml)",
             names.join(", ")
-        ));
+        )));
     }
     let p = base.join(reference);
     match std::fs::metadata(&p) {
-        Ok(m) if !m.is_file() => return Err(format!("{}: not a file", p.display())),
-        Err(e) => return Err(format!("{}: cannot read: {e}", p.display())),
+        Ok(m) if !m.is_file() => return Err(fail(format!("{}: not a file", p.display()))),
+        Err(e) => return Err(fail(format!("{}: cannot read: {e}", p.display()))),
         Ok(_) => {}
     }
-    let text =
-        std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| fail(format!("{}: cannot read: {e}", p.display())))?;
     let abs = std::fs::canonicalize(&p).unwrap_or(p);
     let label = abs.display().to_string();
-    Ok((label.clone(), text, label))
+    Ok(PresetSource {
+        name: label.clone(),
+        text,
+        label,
+    })
+}
+
+/// A preset's text and how to name it.
+struct PresetSource {
+    /// The name to record in the resolved configuration.
+    name: String,
+    /// Its TOML text.
+    text: String,
+    /// How messages name it.
+    label: String,
 }
 
 /// Every leaf of a TOML document by its dotted key (arrays are leaves).
@@ -999,7 +1018,11 @@ fn with_preset(
         preset: reference.to_owned(),
         reason,
     };
-    let (name, ptext, label) = preset_source(reference, base).map_err(fail)?;
+    let PresetSource {
+        name,
+        text: ptext,
+        label,
+    } = preset_source(reference, base, path)?;
     // The preset on its own: TOML, known keys with values of the right type, model sections only.
     toml::from_str::<Experiment>(&ptext)
         .map_err(|e| fail(format!("{label}: {}", e.to_string().trim_end())))?;
