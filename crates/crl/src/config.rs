@@ -80,14 +80,18 @@ impl Default for ExperimentSection {
 #[serde(deny_unknown_fields, default)]
 pub struct ArenaSection {
     /// Top spot centre. Default [0, 5.2].
+    #[serde(deserialize_with = "exact")]
     pub top: [f64; 2],
     /// Bottom spot centre. Default [0, 0.2].
+    #[serde(deserialize_with = "exact")]
     pub bottom: [f64; 2],
     /// Player 1 start. Default [-4, 2.7].
+    #[serde(deserialize_with = "exact")]
     pub start_1: [f64; 2],
     /// Player 1 heading, degrees (0 = +x). Default 0.
     pub heading_1_deg: f64,
     /// Player 2 start. Default [4, 2.7].
+    #[serde(deserialize_with = "exact")]
     pub start_2: [f64; 2],
     /// Player 2 heading, degrees. Default 180.
     pub heading_2_deg: f64,
@@ -274,6 +278,7 @@ impl ReactiveSection {
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptiveSection {
     /// Learner names for player 1 and player 2 (registry names). Default actor-critic for both.
+    #[serde(deserialize_with = "exact")]
     pub learners: [String; 2],
     /// The paper's actor-critic constants.
     #[serde(rename = "actor-critic")]
@@ -362,7 +367,11 @@ pub struct ConditionSection {
     /// Dyads.
     pub dyads: u32,
     /// Learner names for this condition, overriding `[adaptive].learners`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub learners: Option<[String; 2]>,
     /// Another condition of this file this one is compared with by Mann-Whitney on every metric
     /// (the ablation compares each ablated model with full CRL).
@@ -420,9 +429,26 @@ pub struct Experiment {
 impl Experiment {
     /// Read, parse, apply `--set` overrides, fill defaults and validate an experiment file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
             file: path.to_owned(),
             source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let bytes = e.as_bytes();
+            let at = e.utf8_error().valid_up_to();
+            let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            let start = bytes[..at]
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1);
+            ConfigError::Parse {
+                file: path.to_owned(),
+                message: format!(
+                    "line {line}, column {}: not UTF-8 (byte 0x{:02x}); an experiment file is UTF-8 text",
+                    at - start + 1,
+                    bytes[at]
+                ),
+            }
         })?;
         let mut exp = Self::from_str_at(&text, path, overrides)?;
         exp.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -438,7 +464,7 @@ impl Experiment {
     pub fn from_str_at(text: &str, path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let parse_err = |e: toml::de::Error| ConfigError::Parse {
             file: path.to_owned(),
-            message: e.to_string().trim_end().to_string(),
+            message: clip_lines(e.to_string().trim_end()),
         };
         let mut exp: Experiment = toml::from_str(text).map_err(parse_err)?;
         if !overrides.is_empty() {
@@ -451,19 +477,32 @@ impl Experiment {
                     message: err.to_string(),
                 })
             };
+            // The seed is a u64, which a TOML document value (an i64) cannot hold: it is set
+            // apart, and an override of it parsed as a u64.
+            let mut seed = exp.experiment.seed;
+            exp.experiment.seed = 0;
             let mut filled = exp.clone();
             filled.reactive.fill();
-            let filled = to_doc(&filled)?;
+            let filled = schema_of(to_doc(&filled)?);
             let mut doc = to_doc(&exp)?;
             for o in overrides {
-                apply_override(&filled, &mut doc, o)?;
+                match o.split_once('=') {
+                    Some((k, raw)) if k.trim() == "experiment.seed" => {
+                        seed = raw.trim().parse().map_err(|_| ConfigError::Override {
+                            arg: clip(o),
+                            reason: format!("`experiment.seed`: an integer in 0..={}", u64::MAX),
+                        })?;
+                    }
+                    _ => apply_override(&filled, &mut doc, o)?,
+                }
             }
             exp = doc
                 .try_into()
                 .map_err(|e: toml::de::Error| ConfigError::Override {
-                    arg: overrides.join(" "),
-                    reason: e.to_string().trim_end().to_string(),
+                    arg: clip(&overrides.join(" ")),
+                    reason: clip_lines(e.to_string().trim_end()),
                 })?;
+            exp.experiment.seed = seed;
         }
         exp.reactive.fill();
         exp.validate_text(path, Some(text))?;
@@ -544,13 +583,18 @@ impl Experiment {
         let ac = &self.adaptive.actor_critic;
         v.range("adaptive.actor-critic.gamma", ac.gamma, 0.0, 1.0);
         v.range("adaptive.actor-critic.eta", ac.eta, 0.0, 1.0);
-        v.non_negative("adaptive.actor-critic.delta", ac.delta);
+        v.range("adaptive.actor-critic.delta", ac.delta, 0.0, 1.0);
         v.positive("rounds.timeout_s", self.rounds.timeout_s);
-        if self.rounds.timeout_s / self.body.dt > 1e9 {
+        if self.rounds.timeout_s / self.body.dt > bounds::MAX_STEPS as f64 {
             v.fail(
                 "rounds.timeout_s",
-                self.rounds.timeout_s.to_string(),
-                "timeout_s / dt must stay below 1e9 steps",
+                num(self.rounds.timeout_s),
+                &format!(
+                    "at most {} steps per round: timeout_s / dt = {:.0} (dt = {})",
+                    bounds::MAX_STEPS,
+                    self.rounds.timeout_s / self.body.dt,
+                    self.body.dt
+                ),
             );
         }
         if self.conditions.is_empty() {
@@ -586,7 +630,7 @@ impl Experiment {
             if !(c.payoff.high.is_finite() && c.payoff.high >= c.payoff.low) {
                 v.fail(
                     &key("payoff.high"),
-                    c.payoff.high.to_string(),
+                    num(c.payoff.high),
                     "a finite number >= payoff.low",
                 );
             }
@@ -617,9 +661,145 @@ impl Experiment {
                 }
             }
         }
+        self.validate_bounds(&mut v);
         match v.err {
             Some(e) => Err(e),
             None => Ok(()),
+        }
+    }
+
+    /// The bounds of [`bounds`]: what a value must keep to make physical and numerical sense, and
+    /// what a run can hold and store. One check per bound, section by section.
+    fn validate_bounds(&self, v: &mut Validator<'_>) {
+        let a = &self.arena;
+        if a.tie_radius < a.reach_radius {
+            v.fail(
+                "arena.tie_radius",
+                num(a.tie_radius),
+                &format!(
+                    "at least arena.reach_radius = {}: a body within reach of a spot is within its tie radius",
+                    a.reach_radius
+                ),
+            );
+        }
+        let f = self.reactive.params().forward;
+        if !(f.is_finite() && f > 0.0) {
+            v.fail(
+                "reactive.forward",
+                num(f),
+                "a finite number > 0: the paper's forward speed of a body that senses nothing",
+            );
+        }
+        // The cruising step: how far a body that senses nothing moves in one step.
+        let cruise = 2.0 * self.body.k_v * f * self.body.dt;
+        if f > 0.0 && !(cruise < a.reach_radius) {
+            v.fail(
+                "body.dt",
+                num(self.body.dt),
+                &format!(
+                    "a body that senses nothing moves 2 k_v f dt = {cruise:.3e} per step (k_v = {}, f = {}); it must stay below arena.reach_radius = {}, or a body steps over a spot: dt < {:.3e}",
+                    num(self.body.k_v),
+                    num(f),
+                    a.reach_radius,
+                    a.reach_radius / (2.0 * self.body.k_v * f)
+                ),
+            );
+        }
+        let s = &self.sensors;
+        for (k, x) in [
+            ("sensors.agent_noise", s.agent_noise),
+            ("sensors.spot_noise", s.spot_noise),
+        ] {
+            if x > bounds::MAX_NOISE {
+                v.fail(
+                    k,
+                    num(x),
+                    &format!(
+                        "at most {}: a sensor reads an activation in [0, 1]",
+                        bounds::MAX_NOISE
+                    ),
+                );
+            }
+        }
+        let r = self.reactive.params();
+        for (name, b) in [
+            ("seek_high", r.seek_high),
+            ("seek_low", r.seek_low),
+            ("avoid", r.avoid),
+        ] {
+            if b.k.abs() > bounds::MAX_EXPONENT {
+                v.fail(
+                    &format!("reactive.{name}.k"),
+                    num(b.k),
+                    &format!(
+                        "a number in [-{m}, {m}]: exp(k s) of an activation s near 1 must stay finite",
+                        m = bounds::MAX_EXPONENT
+                    ),
+                );
+            }
+            if b.c > bounds::MAX_GAIN {
+                v.fail(
+                    &format!("reactive.{name}.c"),
+                    num(b.c),
+                    &format!("at most {}", bounds::MAX_GAIN),
+                );
+            }
+        }
+        if self.reactive.reference_payoff > bounds::MAX_PAYOFF {
+            v.fail(
+                "reactive.reference_payoff",
+                num(self.reactive.reference_payoff),
+                &format!("at most {}", bounds::MAX_PAYOFF),
+            );
+        }
+        if self.rounds.max_replays > bounds::MAX_REPLAYS {
+            v.fail(
+                "rounds.max_replays",
+                self.rounds.max_replays.to_string(),
+                &format!(
+                    "at most {}: every replay is another round of play",
+                    bounds::MAX_REPLAYS
+                ),
+            );
+        }
+        let mut total: u64 = 0;
+        for (i, c) in self.conditions.iter().enumerate() {
+            let key = |f: &str| format!("condition[{i}] ({}).{f}", c.name);
+            if c.payoff.high > bounds::MAX_PAYOFF {
+                v.fail(
+                    &key("payoff.high"),
+                    num(c.payoff.high),
+                    &format!("at most {}", bounds::MAX_PAYOFF),
+                );
+            }
+            if c.rounds > bounds::MAX_ROUNDS {
+                v.fail(
+                    &key("rounds"),
+                    c.rounds.to_string(),
+                    &format!(
+                        "at most {} rounds per dyad: a dyad's rounds are held in memory while it plays",
+                        bounds::MAX_ROUNDS
+                    ),
+                );
+            }
+            if c.dyads > bounds::MAX_DYADS {
+                v.fail(
+                    &key("dyads"),
+                    c.dyads.to_string(),
+                    &format!("at most {} dyads per condition", bounds::MAX_DYADS),
+                );
+            }
+            total = total.saturating_add(c.rounds as u64 * c.dyads as u64);
+            if total > bounds::MAX_TOTAL_ROUNDS {
+                v.fail(
+                    &key("dyads"),
+                    c.dyads.to_string(),
+                    &format!(
+                        "at most {} rounds in all conditions (rounds x dyads, summed; here {total} up to this condition): every round is a row of rounds.csv and a stability value the summary holds in memory",
+                        bounds::MAX_TOTAL_ROUNDS
+                    ),
+                );
+            }
         }
     }
 
@@ -632,6 +812,32 @@ impl Experiment {
     pub fn max_steps(&self) -> u32 {
         (self.rounds.timeout_s / self.body.dt).round().max(1.0) as u32
     }
+}
+
+/// The bounds an experiment must keep beyond each value's own range (`docs/model.md`, "Bounds").
+pub mod bounds {
+    /// Steps in one round (`rounds.timeout_s / body.dt`): 2000 s of play at the default step,
+    /// more than 400 times the 2017 simulator's 4.8 s timeout.
+    pub const MAX_STEPS: u32 = 1_000_000;
+    /// Counted rounds per dyad: a dyad's round records are held in memory while it plays.
+    pub const MAX_ROUNDS: u32 = 1_000_000;
+    /// Dyads per condition.
+    pub const MAX_DYADS: u32 = 10_000_000;
+    /// Rounds of all dyads of all conditions (one row of `rounds.csv` each, and one pooled
+    /// stability value held in memory by the summary).
+    pub const MAX_TOTAL_ROUNDS: u64 = 1_000_000_000;
+    /// Consecutive replays of a round (timeout policy `replay`).
+    pub const MAX_REPLAYS: u32 = 1_000;
+    /// Sensor noise sigma: a reading is an activation in [0, 1].
+    pub const MAX_NOISE: f64 = 1.0;
+    /// `|k|` of an exponential transfer `c exp(k s)`.
+    pub const MAX_EXPONENT: f64 = 100.0;
+    /// Gain `c` of a transfer.
+    pub const MAX_GAIN: f64 = 1.0e6;
+    /// A payoff (a condition's high payoff, the reference payoff): the reactive gains scale with it.
+    pub const MAX_PAYOFF: f64 = 1.0e6;
+    /// Worker threads of a run.
+    pub const MAX_THREADS: usize = 1024;
 }
 
 struct Validator<'a> {
@@ -685,6 +891,16 @@ pub fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
     None
 }
 
+/// As [`locate`], and a table key (`adaptive.params.NAME`) at its own header `[adaptive.params.NAME]`.
+pub fn locate_key(text: &str, key: &str) -> Option<(usize, usize)> {
+    locate(text, key).or_else(|| {
+        let header = format!("[{key}]");
+        text.lines()
+            .position(|l| l.trim() == header)
+            .map(|i| (i + 1, 1))
+    })
+}
+
 impl Validator<'_> {
     fn fail(&mut self, key: &str, value: String, allowed: &str) {
         if self.err.is_none() {
@@ -696,30 +912,30 @@ impl Validator<'_> {
             self.err = Some(ConfigError::Invalid {
                 at,
                 file: self.file.to_owned(),
-                key: key.to_owned(),
-                value,
+                key: clip(key),
+                value: clip(&value),
                 allowed: allowed.to_owned(),
             });
         }
     }
     fn finite(&mut self, key: &str, x: f64) {
         if !x.is_finite() {
-            self.fail(key, x.to_string(), "a finite number");
+            self.fail(key, num(x), "a finite number");
         }
     }
     fn positive(&mut self, key: &str, x: f64) {
         if !(x.is_finite() && x > 0.0) {
-            self.fail(key, x.to_string(), "a finite number > 0");
+            self.fail(key, num(x), "a finite number > 0");
         }
     }
     fn non_negative(&mut self, key: &str, x: f64) {
         if !(x.is_finite() && x >= 0.0) {
-            self.fail(key, x.to_string(), "a finite number >= 0");
+            self.fail(key, num(x), "a finite number >= 0");
         }
     }
     fn range(&mut self, key: &str, x: f64, lo: f64, hi: f64) {
         if !(x.is_finite() && x >= lo && x <= hi) {
-            self.fail(key, x.to_string(), &format!("a number in [{lo}, {hi}]"));
+            self.fail(key, num(x), &format!("a number in [{lo}, {hi}]"));
         }
     }
 }
@@ -734,7 +950,7 @@ pub fn apply_override(
     arg: &str,
 ) -> Result<(), ConfigError> {
     let bad = |reason: String| ConfigError::Override {
-        arg: arg.to_owned(),
+        arg: clip(arg),
         reason,
     };
     let (key, raw) = arg
@@ -745,21 +961,37 @@ pub fn apply_override(
     if parts.iter().any(|p| p.is_empty()) {
         return Err(bad("empty key".into()));
     }
+    // `[adaptive.params.NAME]` tables are free-form here; the registry checks their learner
+    // names and keys.
+    let free = parts.len() >= 2 && parts[..2] == ["adaptive", "params"];
+    if free && parts.len() != 4 {
+        return Err(bad(
+            "learner parameters are set as adaptive.params.LEARNER.KEY=VALUE".into(),
+        ));
+    }
     let mut node = schema;
     for (i, part) in parts.iter().enumerate() {
+        if free && i >= 2 {
+            break;
+        }
         node = match node {
             toml::Value::Table(t) => t.get(*part).ok_or_else(|| {
                 let allowed: Vec<&str> = t.keys().map(String::as_str).collect();
                 bad(format!(
-                    "unknown key `{part}`; allowed here: {}",
+                    "unknown key `{}`; allowed here: {}",
+                    clip(part),
                     allowed.join(", ")
                 ))
             })?,
             toml::Value::Array(a) => {
                 let n = a.len();
                 let idx = part.parse::<usize>().ok().filter(|&j| j < n);
-                idx.map(|j| &a[j])
-                    .ok_or_else(|| bad(format!("`{part}` is not an index below {n}")))?
+                idx.map(|j| &a[j]).ok_or_else(|| {
+                    bad(format!(
+                        "`{}` is not an index: allowed here: 0..{n}",
+                        clip(part)
+                    ))
+                })?
             }
             _ => {
                 return Err(bad(format!(
@@ -769,8 +1001,15 @@ pub fn apply_override(
             }
         };
     }
-    if node.is_table() {
-        return Err(bad(format!("`{key}` is a section, not a value")));
+    if node.is_table() && !free {
+        let keys: Vec<&str> = node
+            .as_table()
+            .map(|t| t.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        return Err(bad(format!(
+            "`{key}` is a section, not a value; its keys: {}",
+            keys.join(", ")
+        )));
     }
     // Keep floats floats: `body.dt=1` means 1.0.
     if let (toml::Value::Float(_), toml::Value::Integer(i)) = (node, &value) {
@@ -783,18 +1022,104 @@ pub fn apply_override(
                 .entry(part.to_string())
                 .or_insert_with(|| toml::Value::Table(toml::Table::new())),
             toml::Value::Array(a) => {
-                &mut a[part.parse::<usize>().expect("checked against the schema")]
+                let n = a.len();
+                part.parse::<usize>()
+                    .ok()
+                    .and_then(|j| a.get_mut(j))
+                    .ok_or_else(|| bad(format!("`{part}` is not an index below {n}")))?
             }
             _ => return Err(bad(format!("`{key}` cannot be set"))),
         };
     }
+    let last = parts[parts.len() - 1];
     match t {
         toml::Value::Table(tab) => {
-            tab.insert(parts[parts.len() - 1].to_string(), value);
+            tab.insert(last.to_string(), value);
+            Ok(())
+        }
+        toml::Value::Array(a) => {
+            let n = a.len();
+            let slot = last
+                .parse::<usize>()
+                .ok()
+                .and_then(|j| a.get_mut(j))
+                .ok_or_else(|| bad(format!("`{last}` is not an index below {n}")))?;
+            *slot = value;
             Ok(())
         }
         _ => Err(bad(format!("`{key}` cannot be set"))),
     }
+}
+
+/// The keys `--set` may name: the default-filled document, plus the optional keys a file may
+/// leave out (a condition's `human`, `baseline` and `learners`, `[humans].table`), each with a
+/// value of its type.
+fn schema_of(mut doc: toml::Value) -> toml::Value {
+    let text = || toml::Value::String(String::new());
+    if let Some(t) = doc.as_table_mut() {
+        if let Some(conds) = t.get_mut("condition").and_then(toml::Value::as_array_mut) {
+            for c in conds.iter_mut().filter_map(toml::Value::as_table_mut) {
+                c.entry("human").or_insert_with(text);
+                c.entry("baseline").or_insert_with(text);
+                c.entry("learners")
+                    .or_insert_with(|| toml::Value::Array(vec![text(), text()]));
+            }
+        }
+        t.entry("humans").or_insert_with(|| {
+            toml::Value::Table(toml::Table::from_iter([("table".to_string(), text())]))
+        });
+    }
+    doc
+}
+
+/// A number as a message shows it: as written when short, in exponent form when long.
+fn num(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 16 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Longest text of a value or key echoed in a message, in characters.
+const ECHO: usize = 120;
+
+/// `s` cut to [`ECHO`] characters, saying how much was left out: a message never echoes a huge
+/// value whole.
+fn clip(s: &str) -> String {
+    match s.char_indices().nth(ECHO) {
+        None => s.to_owned(),
+        Some((i, _)) => format!("{}... ({} more bytes)", &s[..i], s.len() - i),
+    }
+}
+
+/// Every line of a (toml) message cut by [`clip`], so an echoed source line stays short.
+fn clip_lines(s: &str) -> String {
+    s.lines().map(clip).collect::<Vec<_>>().join("\n")
+}
+
+/// A fixed-size array read from a sequence of exactly `N` elements (serde's own arrays ignore
+/// extra elements in TOML).
+fn exact<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    let n = v.len();
+    v.try_into().map_err(|_| {
+        serde::de::Error::custom(format!("expected an array of {N} elements, found {n}"))
+    })
+}
+
+/// [`exact`] for an optional key.
+fn exact_opt<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    exact(d).map(Some)
 }
 
 fn parse_value(raw: &str) -> toml::Value {

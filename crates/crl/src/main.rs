@@ -1,5 +1,6 @@
 //! The `crl` command line.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -121,21 +122,77 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     // No panic reaches a user as a backtrace: an internal error is one line and exit code 2.
+    // (Written without `eprintln!`, which would panic again on a closed stderr.)
     std::panic::set_hook(Box::new(|info| {
-        eprintln!("error: internal error (a bug in crl; please report it): {info}");
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: internal error (a bug in crl; please report it): {info}"
+        );
     }));
-    let cli = Cli::parse();
-    match std::panic::catch_unwind(|| run(cli)).unwrap_or_else(|_| Err(String::new())) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.is_empty() => ExitCode::from(2),
+    // clap's own output (help, version, usage errors), with a failed write reported as ours are.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
         Err(e) => {
-            eprintln!("error: {e}");
+            let code = e.exit_code();
+            return match e.print() {
+                Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "error: cannot write to standard output: {io}"
+                    );
+                    ExitCode::FAILURE
+                }
+                _ => ExitCode::from(u8::try_from(code).unwrap_or(2)),
+            };
+        }
+    };
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        // The reader of our output went away (`crl verify DIR | head -0`): not an error of ours;
+        // stop quietly, as command-line tools do.
+        Ok(Err(CliError::Closed)) => ExitCode::SUCCESS,
+        Ok(Err(CliError::Message(e))) => {
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::FAILURE
         }
+        Err(_) => ExitCode::from(2),
     }
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+/// Why a command stopped.
+enum CliError {
+    /// A message for the user (exit code 1).
+    Message(String),
+    /// Standard output was closed by its reader (a broken pipe).
+    Closed,
+}
+
+impl From<String> for CliError {
+    fn from(e: String) -> Self {
+        CliError::Message(e)
+    }
+}
+
+impl From<&str> for CliError {
+    fn from(e: &str) -> Self {
+        CliError::Message(e.to_owned())
+    }
+}
+
+/// Write `text` to standard output. A closed pipe is [`CliError::Closed`]; any other failure (a
+/// full disk behind `> FILE`) is a real error, named.
+fn say(text: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError::Closed),
+        Err(e) => Err(CliError::Message(format!(
+            "cannot write to standard output: {e}"
+        ))),
+    }
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Run {
             config,
@@ -185,17 +242,26 @@ fn run(cli: Cli) -> Result<(), String> {
                     format!("--record {r}: no condition `{c}` in {}", config.display())
                 })?;
                 if k >= cond.dyads {
-                    return Err(format!("--record {r}: `{c}` has dyads 0..{}", cond.dyads));
+                    return Err(format!("--record {r}: `{c}` has dyads 0..{}", cond.dyads).into());
                 }
                 opts.record.push((c, k));
             }
             if !quiet {
                 opts.progress = Some(crl::run::terminal_progress("crl run"));
             }
+            if threads > crl::config::bounds::MAX_THREADS {
+                return Err(format!(
+                    "--threads {threads}: at most {} (0: one per core)",
+                    crl::config::bounds::MAX_THREADS
+                )
+                .into());
+            }
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
-            print!("{}", summary.table());
-            println!("results in {}", out.display());
-            Ok(())
+            say(&format!(
+                "{}results in {}\n",
+                summary.table(),
+                out.display()
+            ))
         }
         Command::Humans {
             data,
@@ -217,7 +283,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 return Err(format!(
                     "{}: already holds results (summary.json); pass --force to overwrite",
                     out.display()
-                ));
+                )
+                .into());
             }
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let (sums, accs) = crl::humans::summarise(&d);
@@ -229,15 +296,20 @@ fn run(cli: Cli) -> Result<(), String> {
             summary
                 .write(&out)
                 .map_err(|e| format!("{}: {e}", out.display()))?;
-            print!("{}", summary.table());
-            println!("results in {}", out.display());
-            Ok(())
+            say(&format!(
+                "{}results in {}\n",
+                summary.table(),
+                out.display()
+            ))
         }
         Command::Merge { out, shards, force } => {
             let summary = crl::results::merge(&out, &shards, force).map_err(|e| e.to_string())?;
-            print!("{}", summary.table());
-            println!("merged {} shards into {}", shards.len(), out.display());
-            Ok(())
+            say(&format!(
+                "{}merged {} shards into {}\n",
+                summary.table(),
+                shards.len(),
+                out.display()
+            ))
         }
         Command::Replay {
             results,
@@ -246,39 +318,56 @@ fn run(cli: Cli) -> Result<(), String> {
             out,
         } => {
             crl::replay::write_replay(&results, &condition, dyad, &out)?;
-            println!("replay of {condition} dyad {dyad} in {}", out.display());
-            Ok(())
+            say(&format!(
+                "replay of {condition} dyad {dyad} in {}\n",
+                out.display()
+            ))
         }
         Command::Verify { dir } => {
             let files = crl::results::verify(&dir).map_err(|e| e.to_string())?;
-            println!(
-                "{}: ok ({} files match the manifest: {})",
+            say(&format!(
+                "{}: ok ({} files match the manifest: {})\n",
                 dir.display(),
                 files.len(),
                 files.join(", ")
-            );
-            Ok(())
+            ))
         }
         Command::Check { config, set } => {
             let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             check_learners(&exp, &Registry::builtin(), &config)?;
-            println!(
-                "{}: ok ({} conditions)",
+            say(&format!(
+                "{}: ok ({} conditions)\n",
                 config.display(),
                 exp.conditions.len()
-            );
-            Ok(())
+            ))
         }
     }
 }
 
 /// Build one pair of agents per condition so that an unknown learner or a bad learner parameter
-/// is reported against the file before any work starts.
+/// is reported against the file before any work starts; every `[adaptive.params.NAME]` table is
+/// checked against the learner's declared keys, used by a condition or not.
 fn check_learners(
     exp: &Experiment,
     registry: &Registry,
     config: &std::path::Path,
 ) -> Result<(), String> {
+    let payoffs = exp
+        .conditions
+        .first()
+        .map(|c| c.payoff)
+        .unwrap_or(crl_game::Payoffs {
+            high: 4.0,
+            low: 1.0,
+        });
+    if let Err(e) = registry.check_params(&exp.adaptive.params, exp.adaptive.actor_critic, payoffs)
+    {
+        let text = std::fs::read(config).unwrap_or_default();
+        let at = crl::config::locate_key(&String::from_utf8_lossy(&text), &e.key())
+            .map(|(l, c)| format!(":{l}:{c}"))
+            .unwrap_or_default();
+        return Err(format!("{}{at}: {e}", config.display()));
+    }
     for c in &exp.conditions {
         crl::sim::build_agents(exp, c, registry)
             .map_err(|e| format!("{}: condition `{}`: {e}", config.display(), c.name))?;

@@ -46,6 +46,52 @@ pub type LearnerFactory =
 /// Learners by name.
 pub struct Registry {
     factories: BTreeMap<String, LearnerFactory>,
+    /// The keys each learner takes under `[adaptive.params.<name>]`.
+    keys: BTreeMap<String, Vec<String>>,
+}
+
+/// What is wrong with the `[adaptive.params]` tables of an experiment.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamsError {
+    /// A table names no registered learner.
+    #[error("`adaptive.params.{name}`: no learner `{name}`; registered: {registered}")]
+    UnknownLearner {
+        /// The table's name.
+        name: String,
+        /// The registered names, comma-separated.
+        registered: String,
+    },
+    /// A key the learner does not declare.
+    #[error("`adaptive.params.{learner}.{key}`: unknown key; allowed here: {allowed}")]
+    UnknownKey {
+        /// The learner.
+        learner: String,
+        /// The key.
+        key: String,
+        /// The keys the learner declares, comma-separated (or a note that it takes none).
+        allowed: String,
+    },
+    /// The learner refused its parameters.
+    #[error("`adaptive.params.{learner}`: {message}")]
+    Value {
+        /// The learner.
+        learner: String,
+        /// Its factory's message.
+        message: String,
+    },
+}
+
+impl ParamsError {
+    /// The dotted key the error is about (`adaptive.params.NAME` or `adaptive.params.NAME.KEY`).
+    pub fn key(&self) -> String {
+        match self {
+            ParamsError::UnknownLearner { name, .. } => format!("adaptive.params.{name}"),
+            ParamsError::UnknownKey { learner, key, .. } => {
+                format!("adaptive.params.{learner}.{key}")
+            }
+            ParamsError::Value { learner, .. } => format!("adaptive.params.{learner}"),
+        }
+    }
 }
 
 impl std::fmt::Debug for Registry {
@@ -101,6 +147,7 @@ impl Registry {
     pub fn empty() -> Self {
         Self {
             factories: BTreeMap::new(),
+            keys: BTreeMap::new(),
         }
     }
 
@@ -111,7 +158,7 @@ impl Registry {
         r.register("actor-critic", |cx| {
             Ok(Box::new(ActorCritic::new(cx.actor_critic)))
         });
-        r.register("q-softmax", |cx| {
+        r.register_with_params("q-softmax", &["alpha", "gamma", "tau"], |cx| {
             let p: SoftmaxParams = cx.parse()?;
             if !(p.tau.is_finite() && p.tau > 0.0) {
                 return Err(format!("`tau` = {}: a finite number > 0", p.tau));
@@ -122,7 +169,7 @@ impl Registry {
                 exploration: Exploration::Softmax { tau: p.tau },
             })))
         });
-        r.register("q-epsilon-greedy", |cx| {
+        r.register_with_params("q-epsilon-greedy", &["alpha", "gamma", "epsilon"], |cx| {
             let p: EpsilonParams = cx.parse()?;
             Ok(Box::new(QLearning::new(QLearningParams {
                 alpha: unit("alpha", p.alpha)?,
@@ -140,12 +187,72 @@ impl Registry {
         r
     }
 
-    /// Register (or replace) a learner under `name`.
+    /// Register (or replace) a learner under `name` that takes no `[adaptive.params.<name>]`.
     pub fn register<F>(&mut self, name: &str, factory: F)
     where
         F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
     {
+        self.register_with_params(name, &[], factory);
+    }
+
+    /// Register (or replace) a learner under `name` that takes the parameters `keys` in its table
+    /// `[adaptive.params.<name>]` (any other key is refused by [`Registry::check_params`]).
+    pub fn register_with_params<F>(&mut self, name: &str, keys: &[&str], factory: F)
+    where
+        F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
+    {
         self.factories.insert(name.to_owned(), Box::new(factory));
+        self.keys.insert(
+            name.to_owned(),
+            keys.iter().map(|k| k.to_string()).collect(),
+        );
+    }
+
+    /// The parameter keys `name` declares, if it is registered.
+    pub fn param_keys(&self, name: &str) -> Option<&[String]> {
+        self.keys.get(name).map(Vec::as_slice)
+    }
+
+    /// Check every `[adaptive.params.<name>]` table, used by a condition or not: the name is a
+    /// registered learner, every key is one it declares, and it builds from them.
+    pub fn check_params(
+        &self,
+        params: &BTreeMap<String, toml::Table>,
+        actor_critic: ActorCriticParams,
+        payoffs: Payoffs,
+    ) -> Result<(), ParamsError> {
+        for (name, table) in params {
+            let keys = self
+                .keys
+                .get(name)
+                .ok_or_else(|| ParamsError::UnknownLearner {
+                    name: name.clone(),
+                    registered: self.names().join(", "),
+                })?;
+            if let Some(key) = table.keys().find(|k| !keys.contains(k)) {
+                return Err(ParamsError::UnknownKey {
+                    learner: name.clone(),
+                    key: key.clone(),
+                    allowed: if keys.is_empty() {
+                        format!("none (`{name}` takes no parameters)")
+                    } else {
+                        keys.join(", ")
+                    },
+                });
+            }
+            let cx = LearnerContext {
+                params: Some(table),
+                actor_critic,
+                payoffs,
+                player: 0,
+            };
+            let f = &self.factories[name];
+            f(&cx).map_err(|message| ParamsError::Value {
+                learner: name.clone(),
+                message,
+            })?;
+        }
+        Ok(())
     }
 
     /// Whether `name` is registered.
@@ -173,5 +280,66 @@ impl Registry {
 impl Default for Registry {
     fn default() -> Self {
         Self::builtin()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> BTreeMap<String, toml::Table> {
+        let t: toml::Table = text.parse().unwrap();
+        t.into_iter()
+            .map(|(k, v)| (k, v.as_table().unwrap().clone()))
+            .collect()
+    }
+
+    fn check(text: &str) -> Result<(), ParamsError> {
+        Registry::builtin().check_params(
+            &table(text),
+            ActorCriticParams::default(),
+            Payoffs {
+                high: 4.0,
+                low: 1.0,
+            },
+        )
+    }
+
+    #[test]
+    fn declared_params_pass_and_others_are_refused_with_the_allowed_keys() {
+        assert_eq!(check("[q-softmax]\ntau = 2.0\nalpha = 0.5\n"), Ok(()));
+        assert_eq!(check("[q-epsilon-greedy]\nepsilon = 0.2\n"), Ok(()));
+        let e = check("[q-softmax]\nalphax = 1.0\n").unwrap_err();
+        assert_eq!(e.key(), "adaptive.params.q-softmax.alphax");
+        assert_eq!(
+            e.to_string(),
+            "`adaptive.params.q-softmax.alphax`: unknown key; allowed here: alpha, gamma, tau"
+        );
+        let e = check("[random]\nx = 1\n").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("none (`random` takes no parameters)"),
+            "{e}"
+        );
+        let e = check("[nope]\nz = 1\n").unwrap_err();
+        assert_eq!(e.key(), "adaptive.params.nope");
+        assert!(
+            e.to_string()
+                .contains("registered: actor-critic, always-high"),
+            "{e}"
+        );
+        // Values are checked by the learner's own factory, used by a condition or not.
+        let e = check("[q-softmax]\ntau = -1.0\n").unwrap_err();
+        assert!(e.to_string().contains("`tau` = -1"), "{e}");
+    }
+
+    #[test]
+    fn a_learner_registered_with_params_declares_them() {
+        let mut r = Registry::empty();
+        r.register_with_params("mine", &["rate"], |_| Ok(Box::new(UniformRandom)));
+        r.register("plain", |_| Ok(Box::new(UniformRandom)));
+        assert_eq!(r.param_keys("mine"), Some(&["rate".to_string()][..]));
+        assert_eq!(r.param_keys("plain"), Some(&[][..]));
+        assert_eq!(r.param_keys("other"), None);
     }
 }

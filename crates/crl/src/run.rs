@@ -52,6 +52,9 @@ pub enum RunError {
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Threads(String),
+    /// An `[adaptive.params]` table is wrong.
+    #[error(transparent)]
+    Params(#[from] crate::registry::ParamsError),
 }
 
 /// Options of a run beyond the experiment file.
@@ -229,15 +232,30 @@ pub struct Job {
     pub cond: ConditionSection,
 }
 
-/// The jobs of one experiment file: its conditions in order.
+/// The jobs of one experiment file: its conditions in order. A job's experiment holds no
+/// conditions (the job's own is `cond`): with one copy of the whole list per job, memory would
+/// grow with the square of the number of conditions.
 pub fn jobs_of(exp: &Experiment) -> Vec<Job> {
+    let mut shared = exp.clone();
+    shared.conditions = Vec::new();
     exp.conditions
         .iter()
         .map(|c| Job {
-            exp: exp.clone(),
+            exp: shared.clone(),
             cond: c.clone(),
         })
         .collect()
+}
+
+/// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
+/// dyad): the records of a batch are kept until its rows are written.
+pub const ROUNDS_PER_BATCH: u64 = 1 << 22;
+
+/// The dyads of one batch: `batch`, or fewer when the rounds of that many dyads would exceed
+/// [`ROUNDS_PER_BATCH`]. Batching changes no output byte.
+pub fn batch_dyads(batch: usize, rounds: u32) -> u32 {
+    let fit = (ROUNDS_PER_BATCH / (rounds as u64).max(1)).max(1);
+    (batch as u64).clamp(1, fit).min(u32::MAX as u64) as u32
 }
 
 /// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv`,
@@ -321,8 +339,20 @@ pub fn run_jobs(
             std::fs::remove_file(&p).map_err(io(&p))?;
         }
     }
+    if opts.threads > crate::config::bounds::MAX_THREADS {
+        return Err(RunError::Threads(format!(
+            "{} threads: at most {}",
+            opts.threads,
+            crate::config::bounds::MAX_THREADS
+        )));
+    }
     // Build one pair per condition up front so a bad learner name fails before any work.
     for j in jobs {
+        registry.check_params(
+            &j.exp.adaptive.params,
+            j.exp.adaptive.actor_critic,
+            j.cond.payoff,
+        )?;
         build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
             condition: j.cond.name.clone(),
             message,
@@ -483,7 +513,7 @@ fn run_condition(
 ) -> Result<(), RunError> {
     let (exp, cond) = (&job.exp, &job.cond);
     let world = World::new(exp, cond);
-    let batch = opts.batch.max(1) as u32;
+    let batch = batch_dyads(opts.batch, cond.rounds);
     let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
     let mut start = dyads.start;
     while start < dyads.end {
@@ -698,21 +728,28 @@ pub fn condition_metrics(
     // Build one pair first so that a bad learner is an error, not a panic in a worker.
     build_agents(exp, cond, registry)?;
     let make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
-    let list: Vec<(u32, u64)> = (0..cond.dyads)
-        .map(|d| {
-            (
-                d,
-                seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
-            )
-        })
-        .collect();
-    let dyads = simulate_chunked(&World::new(exp, cond), &list, cond.rounds, &make);
+    let world = World::new(exp, cond);
+    let batch = batch_dyads(usize::MAX, cond.rounds);
     let mut acc = ConditionAccumulator::default();
-    for d in &dyads {
-        acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
-        for a in adaptive_counts(d) {
-            acc.add_reliance(a, d.rounds.len());
+    let mut start = 0;
+    // Batch by batch, so that the records in memory do not grow with the dyads.
+    while start < cond.dyads {
+        let end = cond.dyads.min(start.saturating_add(batch));
+        let list: Vec<(u32, u64)> = (start..end)
+            .map(|d| {
+                (
+                    d,
+                    seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+                )
+            })
+            .collect();
+        for d in &simulate_chunked(&world, &list, cond.rounds, &make) {
+            acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
+            for a in adaptive_counts(d) {
+                acc.add_reliance(a, d.rounds.len());
+            }
         }
+        start = end;
     }
     Ok((acc.metrics(), acc))
 }

@@ -467,7 +467,9 @@ impl<'w> DyadRun<'w> {
                 seed::rng(seed, Stream::Learner2),
             ],
             state: [State::Tie; 2],
-            records: Vec::with_capacity(rounds as usize),
+            // Grown as rounds are played (one push a round, amortised): reserving `rounds` up
+            // front would ask for all of a huge count at once.
+            records: Vec::with_capacity((rounds as usize).min(1024)),
             history: Vec::with_capacity(CONVERGENCE_WINDOW + 1),
             round: 1,
             replays: 0,

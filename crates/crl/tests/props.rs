@@ -80,3 +80,140 @@ proptest! {
         let _ = crl::humans::parse_table(Path::new("t.csv"), &format!("{}\n{text}", crl::humans::TABLE_HEADER));
     }
 }
+
+/// Keys of every section, with a value generator each draws from: numbers across the whole
+/// range, the edge values, strings, booleans and arrays of any length.
+const KEYS: &[(&str, &str)] = &[
+    ("experiment", "seed"),
+    ("experiment", "name"),
+    ("arena", "top"),
+    ("arena", "bottom"),
+    ("arena", "start_1"),
+    ("arena", "heading_2_deg"),
+    ("arena", "body_radius"),
+    ("arena", "reach_radius"),
+    ("arena", "tie_radius"),
+    ("body", "k_v"),
+    ("body", "k_w"),
+    ("body", "dt"),
+    ("sensors", "range"),
+    ("sensors", "agent_noise"),
+    ("sensors", "low_angle_deg"),
+    ("reactive", "preset"),
+    ("reactive", "forward"),
+    ("reactive", "combine"),
+    ("reactive.seek_high", "k"),
+    ("reactive.avoid", "c"),
+    ("adaptive", "learners"),
+    ("adaptive.actor-critic", "delta"),
+    ("adaptive.actor-critic", "gamma"),
+    ("adaptive.params.q-softmax", "tau"),
+    ("adaptive.params.nope", "x"),
+    ("rounds", "timeout_s"),
+    ("rounds", "max_replays"),
+    ("rounds", "timeout_policy"),
+    ("humans", "table"),
+    ("condition", "rounds"),
+    ("condition", "dyads"),
+    ("condition", "human"),
+    ("condition", "payoff"),
+    ("condition", "unknown"),
+];
+
+fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>().prop_map(|x| format!("{x:?}")),
+        (-3.0f64..3.0).prop_map(|x| format!("{x:?}")),
+        prop::sample::select(vec![
+            "0",
+            "-1",
+            "1e308",
+            "-1e308",
+            "inf",
+            "nan",
+            "4294967295",
+            "4294967296",
+            "18446744073709551615",
+            "18446744073709551616",
+            "9223372036854775807",
+            "1e9",
+            "0.0",
+            "1.0",
+            "10",
+            "true",
+            "\"\"",
+            "\"ref-2017\"",
+            "\"paper-linear\"",
+            "\"sum\"",
+            "\"replay\"",
+            "\"human-high-dynamic\"",
+            "\"q-softmax\"",
+            "[]",
+            "[0.0, 5.2]",
+            "[0.0, 5.2, 1.0]",
+            "[1.0]",
+            "[\"actor-critic\", \"random\"]",
+            "[\"actor-critic\", \"random\", \"random\"]",
+            "{ high = 4, low = 1 }",
+            "{ high = 1e300, low = 1 }",
+            "{ high = 1, low = 4 }",
+            "\"\u{fffd}\"",
+        ])
+        .prop_map(str::to_string),
+        any::<i64>().prop_map(|x| x.to_string()),
+        "[ -~]{0,8}".prop_map(|s| format!("{s:?}")),
+    ]
+}
+
+/// A message that locates its error: the file with a line, a key of the file, or the `--set`
+/// argument.
+fn located(msg: &str) -> bool {
+    msg.starts_with("--set ")
+        || msg.starts_with("fuzz.toml: TOML parse error at line")
+        || msg.starts_with("fuzz.toml: line ")
+        || (msg.starts_with("fuzz.toml") && msg.contains(": `"))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(4096))]
+    /// Configs built from real keys with any values (in the file and through `--set`): never a
+    /// panic; always either a valid experiment, whose resolved file loads again to the same
+    /// experiment, or an error that says where.
+    #[test]
+    fn configs_are_valid_experiments_or_located_errors(
+        entries in prop::collection::vec((prop::sample::select(KEYS.to_vec()), value()), 0..6),
+        sets in prop::collection::vec((prop::sample::select(KEYS.to_vec()), value(), 0usize..3), 0..3),
+    ) {
+        let mut text = String::new();
+        for ((section, key), v) in &entries {
+            if *section != "condition" {
+                text += &format!("[{section}]\n{key} = {v}\n");
+            }
+        }
+        text += BASE;
+        for ((section, key), v) in &entries {
+            if *section == "condition" {
+                text += &format!("{key} = {v}\n");
+            }
+        }
+        let overrides: Vec<String> = sets
+            .iter()
+            .map(|((section, key), v, i)| match *section {
+                "condition" => format!("condition.{i}.{key}={v}"),
+                s => format!("{s}.{key}={v}"),
+            })
+            .collect();
+        match Experiment::from_str_at(&text, Path::new("fuzz.toml"), &overrides) {
+            Ok(exp) => {
+                prop_assert!(exp.validate(Path::new("fuzz.toml")).is_ok());
+                let again = Experiment::from_str_at(&exp.to_toml(), Path::new("r.toml"), &[]);
+                prop_assert_eq!(again.as_ref().ok(), Some(&exp), "{:?}", again.as_ref().err().map(|e| e.to_string()));
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(located(&msg), "unlocated: {msg}\n{text}{overrides:?}");
+                prop_assert!(msg.len() < 4000, "long message: {} bytes", msg.len());
+            }
+        }
+    }
+}
