@@ -1248,4 +1248,199 @@ dyads = 50
         let err = load(MIN, &["body.dt=fast"]).unwrap_err().to_string();
         assert!(err.contains("dt"), "{err}");
     }
+
+    #[test]
+    fn absurd_values_are_refused_with_their_bound() {
+        let cases: &[(&str, &str, &str)] = &[
+            (
+                "adaptive.actor-critic.delta=1e308",
+                "adaptive.actor-critic.delta",
+                "[0, 1]",
+            ),
+            ("body.dt=10", "body.dt", "dt < 5.711e-2"),
+            (
+                "body.k_v=1e300",
+                "k_v = 1e300",
+                "below arena.reach_radius = 0.675",
+            ),
+            ("reactive.forward=-1", "reactive.forward", "> 0"),
+            (
+                "arena.tie_radius=0.5",
+                "arena.tie_radius",
+                "at least arena.reach_radius = 0.675",
+            ),
+            (
+                "rounds.timeout_s=1999999",
+                "rounds.timeout_s",
+                "at most 1000000 steps per round",
+            ),
+            (
+                "condition.0.rounds=4294967295",
+                "rounds",
+                "at most 1000000 rounds per dyad",
+            ),
+            (
+                "condition.0.dyads=4294967295",
+                "dyads",
+                "at most 10000000 dyads",
+            ),
+            ("sensors.agent_noise=5", "sensors.agent_noise", "at most 1"),
+            ("reactive.avoid.k=1000", "reactive.avoid.k", "[-100, 100]"),
+            (
+                "rounds.max_replays=4294967295",
+                "rounds.max_replays",
+                "at most 1000",
+            ),
+        ];
+        for (set, key, bound) in cases {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(key) && err.contains(bound), "{set}: {err}");
+        }
+        // Every round of every condition counts towards the total.
+        let err = load(
+            MIN,
+            &["condition.0.rounds=1000000", "condition.0.dyads=1001"],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("at most 1000000000 rounds in all"), "{err}");
+        // At the bounds themselves a file is accepted.
+        let e = load(
+            MIN,
+            &[
+                "adaptive.actor-critic.delta=1",
+                "arena.tie_radius=0.675",
+                "rounds.timeout_s=2000",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.max_steps(), bounds::MAX_STEPS);
+        assert!(
+            load(
+                MIN,
+                &["condition.0.rounds=1000000", "condition.0.dyads=1000"]
+            )
+            .is_ok()
+        );
+        // A cruising step of 2 * 19.7 * 0.3 * dt just below the reach radius passes.
+        assert!(load(MIN, &["body.dt=0.057"]).is_ok());
+    }
+
+    #[test]
+    fn every_shipped_experiment_keeps_the_bounds() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+        let mut n = 0;
+        for f in std::fs::read_dir(&dir).unwrap() {
+            let p = f.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                Experiment::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "{n} experiment files");
+    }
+
+    #[test]
+    fn set_reaches_optional_keys_and_array_elements() {
+        let e = load(
+            MIN,
+            &[
+                "humans.table=h.csv",
+                "condition.0.human=human-high-dynamic",
+                "condition.0.learners=[\"random\", \"random\"]",
+                "adaptive.params.q-softmax.tau=2",
+                "arena.top.0=1",
+                "arena.start_1.1=3",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.humans.as_ref().unwrap().table, PathBuf::from("h.csv"));
+        assert_eq!(e.conditions[0].human.as_deref(), Some("human-high-dynamic"));
+        assert_eq!(e.conditions[0].learners.as_ref().unwrap()[1], "random");
+        assert_eq!(e.adaptive.params["q-softmax"]["tau"].as_integer(), Some(2));
+        assert_eq!(e.arena.top, [1.0, 5.2]);
+        assert_eq!(e.arena.start_1, [-4.0, 3.0]);
+        for (set, want) in [
+            ("arena.top.2=1", "allowed here: 0..2"),
+            ("adaptive.params.q-softmax=1", "adaptive.params.LEARNER.KEY"),
+            ("body=1", "its keys: dt, k_v, k_w"),
+            (
+                "condition.0.speed=1",
+                "allowed here: baseline, dyads, human",
+            ),
+        ] {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(want), "{set}: {err}");
+        }
+    }
+
+    #[test]
+    fn seeds_cover_the_u64_range_and_say_so() {
+        let e = load(MIN, &["experiment.seed=18446744073709551615"]).unwrap();
+        assert_eq!(e.experiment.seed, u64::MAX);
+        let err = load(MIN, &["experiment.seed=18446744073709551616"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("an integer in 0..=18446744073709551615"),
+            "{err}"
+        );
+        // A large seed in the file survives another override.
+        let text = format!("[experiment]\nseed = 18446744073709551615\n{MIN}");
+        let e = load(&text, &["body.dt=0.001"]).unwrap();
+        assert_eq!(e.experiment.seed, u64::MAX);
+    }
+
+    #[test]
+    fn arrays_of_the_wrong_length_are_refused_in_the_file_as_through_set() {
+        let text = format!("[arena]\ntop = [0.0, 5.2, 1.0]\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("line 2") && err.contains("2 elements, found 3"),
+            "{err}"
+        );
+        let err = load(MIN, &["arena.top=[0.0, 5.2, 1.0]"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("2 elements, found 3"), "{err}");
+        let text = format!("[adaptive]\nlearners = [\"random\"]\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(err.contains("2 elements, found 1"), "{err}");
+    }
+
+    #[test]
+    fn a_huge_line_is_not_echoed_whole() {
+        let long = "1".repeat(1_000_000);
+        let err = load(&format!("[body]\ndt = {long}\n{MIN}"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("line 2") && err.contains("more bytes"),
+            "{err}"
+        );
+        assert!(err.len() < 1000, "{} bytes", err.len());
+        let err = load(MIN, &[&format!("body.dt={long}")])
+            .unwrap_err()
+            .to_string();
+        assert!(err.len() < 1000, "{} bytes", err.len());
+        let name = "x".repeat(1_000_000);
+        let err = load(&MIN.replace("high-dynamic", &format!("{name}!")), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.len() < 1000, "{} bytes", err.len());
+    }
+
+    #[test]
+    fn non_utf8_is_located() {
+        let dir = std::env::temp_dir().join(format!("crl-config-utf8-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("bad.toml");
+        std::fs::write(&p, b"[experiment]\nname = \"ab\xffc\"\n").unwrap();
+        let err = Experiment::load(&p, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("bad.toml: line 2, column 11: not UTF-8 (byte 0xff)"),
+            "{err}"
+        );
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }

@@ -865,3 +865,45 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, String> {
         rows,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn batches_are_cut_to_the_rounds_they_hold() {
+        assert_eq!(batch_dyads(1024, 50), 1024);
+        assert_eq!(batch_dyads(1024, 1_000_000), 4);
+        assert_eq!(batch_dyads(1024, u32::MAX), 1);
+        assert_eq!(batch_dyads(0, 5), 1);
+        assert_eq!(batch_dyads(usize::MAX, 1), ROUNDS_PER_BATCH as u32);
+        assert!(batch_dyads(usize::MAX, 60) as u64 * 60 <= ROUNDS_PER_BATCH);
+    }
+
+    #[test]
+    fn jobs_share_no_condition_list_and_resolve_as_before() {
+        let mut text = String::new();
+        for i in 0..50 {
+            text += &format!(
+                "[[condition]]\nname = \"c{i}\"\nmodel = \"crl\"\npayoff = {{ high = 4, low = 1 }}\nrounds = 5\ndyads = 2\n"
+            );
+        }
+        let exp = Experiment::from_str_at(&text, Path::new("t.toml"), &[]).unwrap();
+        let jobs = jobs_of(&exp);
+        assert_eq!(jobs.len(), 50);
+        assert!(jobs.iter().all(|j| j.exp.conditions.is_empty()));
+        // The resolved configuration (and so the config hash) is that of full copies.
+        let full: Vec<Job> = exp
+            .conditions
+            .iter()
+            .map(|c| Job {
+                exp: exp.clone(),
+                cond: c.clone(),
+            })
+            .collect();
+        assert_eq!(
+            crate::results::resolved_configs(&jobs),
+            crate::results::resolved_configs(&full)
+        );
+    }
+}

@@ -195,3 +195,167 @@ fn bad_input_is_refused_with_file_key_and_allowed_values() {
     let o = crl(&["check", p.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
 }
+
+/// `crl ARGS` with its standard output closed before it writes (the reader of a pipe gone).
+fn with_closed_stdout(args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_crl"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run crl");
+    drop(child.stdout.take());
+    child.wait_with_output().expect("wait for crl")
+}
+
+/// `crl ARGS` writing its standard output to a full device.
+fn with_full_stdout(args: &[&str]) -> Output {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full");
+    Command::new(env!("CARGO_BIN_EXE_crl"))
+        .args(args)
+        .stdout(full)
+        .output()
+        .expect("run crl")
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_and_a_full_one_is_an_error_for_every_command() {
+    let dir = tmp("pipes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, COND).unwrap();
+    let c = cfg.to_str().unwrap();
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let (res, s1, s2, merged) = (d("res"), d("s1"), d("s2"), d("merged"));
+    let (html, hum) = (d("r.html"), d("hum"));
+    let table = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experiments/human/hawkins-goldstone-2016-rounds.csv");
+    let table = table.to_str().unwrap();
+    let q = ["--quiet", "--force"];
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["check", c],
+        [&["run", c, "--out", &res, "--record", "c:0"][..], &q].concat(),
+        [&["run", c, "--out", &s1, "--shard", "1/2"][..], &q].concat(),
+        [&["run", c, "--out", &s2, "--shard", "2/2"][..], &q].concat(),
+        vec!["merge", &merged, &s1, &s2, "--force"],
+        vec!["verify", &res],
+        vec![
+            "replay",
+            &res,
+            "--condition",
+            "c",
+            "--dyad",
+            "0",
+            "--out",
+            &html,
+        ],
+        vec!["humans", "--data", table, "--out", &hum, "--force"],
+        vec!["--help"],
+        vec!["--version"],
+    ];
+    for args in &commands {
+        let o = with_closed_stdout(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o));
+        assert!(o.stderr.is_empty(), "{args:?}: {}", text(&o));
+        let o = with_full_stdout(args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
+        let t = text(&o);
+        assert!(
+            t.starts_with("error: cannot write to standard output: No space left on device"),
+            "{args:?}: {t}"
+        );
+        assert!(!t.contains("internal error"), "{t}");
+    }
+    // The work itself was done and is whole.
+    let o = crl(&["verify", &res]);
+    assert!(o.status.success(), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn absurd_options_and_learner_params_are_refused_with_the_bound() {
+    let dir = tmp("bounds");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, COND).unwrap();
+    let c = cfg.to_str().unwrap();
+    let out = dir.join("out");
+    let o = crl(&[
+        "run",
+        c,
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "100000",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o).contains("--threads 100000: at most 1024"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.exists(), "a refused run left {}", out.display());
+    // Unknown learner sections and keys, in the file and through --set, for check and run.
+    bad_config(
+        "params-key",
+        &format!("[adaptive.params.q-softmax]\ntau = 2.0\nalphax = 1\n{COND}"),
+        &[
+            "bad.toml:3:1",
+            "adaptive.params.q-softmax.alphax",
+            "alpha, gamma, tau",
+        ],
+    );
+    bad_config(
+        "params-learner",
+        &format!("[adaptive.params.nope]\nz = 1\n{COND}"),
+        &["bad.toml:1:1", "no learner `nope`", "q-softmax"],
+    );
+    bad_config(
+        "params-none",
+        &format!("[adaptive.params.random]\nz = 1\n{COND}"),
+        &["`random` takes no parameters"],
+    );
+    bad_config(
+        "extra-element",
+        &format!("[arena]\ntop = [0.0, 5.2, 1.0]\n{COND}"),
+        &["line 2", "2 elements, found 3"],
+    );
+    bad_config(
+        "delta",
+        &format!("[adaptive.actor-critic]\ndelta = 1e308\n{COND}"),
+        &["bad.toml:2:1", "adaptive.actor-critic.delta", "[0, 1]"],
+    );
+    bad_config(
+        "huge-rounds",
+        &COND.replace("rounds = 5", "rounds = 4294967295"),
+        &["bad.toml:5:1", "at most 1000000 rounds per dyad"],
+    );
+    for set in [
+        "adaptive.params.q-softmax.tax=1",
+        "adaptive.params.x.y=1",
+        "body.k_v=1e300",
+    ] {
+        let o = crl(&["check", c, "--set", set]);
+        assert_eq!(o.status.code(), Some(1), "{set}");
+        assert!(!text(&o).contains("allowed here: \n"), "{}", text(&o));
+    }
+    let o = crl(&["check", c, "--set", "adaptive.params.q-softmax.tau=2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = crl(&["check", c, "--set", "experiment.seed=18446744073709551616"]);
+    assert!(
+        text(&o).contains("0..=18446744073709551615"),
+        "{}",
+        text(&o)
+    );
+    std::fs::write(&cfg, b"[experiment]\nname = \"\xff\"\n").unwrap();
+    let o = crl(&["check", c]);
+    assert!(
+        text(&o).contains("c.toml: line 2, column 9: not UTF-8"),
+        "{}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
