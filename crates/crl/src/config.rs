@@ -433,22 +433,9 @@ impl Experiment {
             file: path.to_owned(),
             source,
         })?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let bytes = e.as_bytes();
-            let at = e.utf8_error().valid_up_to();
-            let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
-            let start = bytes[..at]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |i| i + 1);
-            ConfigError::Parse {
-                file: path.to_owned(),
-                message: format!(
-                    "line {line}, column {}: not UTF-8 (byte 0x{:02x}); an experiment file is UTF-8 text",
-                    at - start + 1,
-                    bytes[at]
-                ),
-            }
+        let text = utf8_text(bytes).map_err(|e| ConfigError::Parse {
+            file: path.to_owned(),
+            message: format!("{e}; an experiment file is UTF-8 text"),
         })?;
         let mut exp = Self::from_str_at(&text, path, overrides)?;
         exp.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -1072,6 +1059,35 @@ fn schema_of(mut doc: toml::Value) -> toml::Value {
     doc
 }
 
+/// Where a text file stops being UTF-8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("line {line}, column {column}: not UTF-8 (byte 0x{byte:02x})")]
+pub struct NotUtf8 {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in bytes.
+    pub column: usize,
+    /// The first byte that is not UTF-8.
+    pub byte: u8,
+}
+
+/// The bytes of a text file as text, or where they stop being UTF-8.
+pub fn utf8_text(bytes: Vec<u8>) -> Result<String, NotUtf8> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let start = bytes[..at]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        NotUtf8 {
+            line: bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1,
+            column: at - start + 1,
+            byte: bytes[at],
+        }
+    })
+}
+
 /// A number as a message shows it: as written when short, in exponent form when long.
 fn num(x: f64) -> String {
     let plain = x.to_string();
@@ -1088,7 +1104,12 @@ const ECHO: usize = 120;
 /// `s` cut to [`ECHO`] characters, saying how much was left out: a message never echoes a huge
 /// value whole.
 fn clip(s: &str) -> String {
-    match s.char_indices().nth(ECHO) {
+    clip_to(s, ECHO)
+}
+
+/// `s` cut to `n` characters, saying how much was left out.
+pub fn clip_to(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
         None => s.to_owned(),
         Some((i, _)) => format!("{}... ({} more bytes)", &s[..i], s.len() - i),
     }

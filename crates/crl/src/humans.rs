@@ -151,7 +151,7 @@ pub fn parse_dyad(path: &Path, text: &str, high: f64) -> Result<Vec<HumanRound>,
     let bad = |line: usize, message: String| HumanDataError::Malformed {
         path: path.to_owned(),
         line,
-        message,
+        message: crate::config::clip_to(&message, 400),
     };
     let mut rounds = Vec::new();
     let mut cur: Option<Acc> = None;
@@ -279,10 +279,7 @@ pub fn import_dir(dir: &Path) -> Result<HumanData, HumanDataError> {
         files.sort();
         let mut dyads = Vec::new();
         for f in files {
-            let text = std::fs::read_to_string(&f).map_err(|source| HumanDataError::Read {
-                path: f.clone(),
-                source,
-            })?;
+            let text = read_text(&f)?;
             let rounds = parse_dyad(&f, &text, c.high_payoff())?;
             let id = f
                 .file_stem()
@@ -325,11 +322,21 @@ pub fn write_table(data: &HumanData) -> String {
 
 /// Read the compact table back.
 pub fn read_table(path: &Path) -> Result<HumanData, HumanDataError> {
-    let text = std::fs::read_to_string(path).map_err(|source| HumanDataError::Read {
+    let text = read_text(path)?;
+    parse_table(path, &text)
+}
+
+/// A data file's text; bytes that are not UTF-8 are located by line.
+fn read_text(path: &Path) -> Result<String, HumanDataError> {
+    let bytes = std::fs::read(path).map_err(|source| HumanDataError::Read {
         path: path.to_owned(),
         source,
     })?;
-    parse_table(path, &text)
+    crate::config::utf8_text(bytes).map_err(|e| HumanDataError::Malformed {
+        path: path.to_owned(),
+        line: e.line,
+        message: format!("column {}: not UTF-8 (byte 0x{:02x})", e.column, e.byte),
+    })
 }
 
 /// Parse the compact table; `path` names it in messages.
@@ -337,7 +344,7 @@ pub fn parse_table(path: &Path, text: &str) -> Result<HumanData, HumanDataError>
     let bad = |line: usize, message: String| HumanDataError::Malformed {
         path: path.to_owned(),
         line,
-        message,
+        message: crate::config::clip_to(&message, 400),
     };
     let mut lines = text.lines();
     if lines.next() != Some(TABLE_HEADER) {

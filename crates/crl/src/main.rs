@@ -218,6 +218,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
                 exp.set_dyads(d);
             }
+            // The command-line values keep the file's bounds too.
+            exp.validate(&config)
+                .map_err(|e| format!("{e} (with --seed and --dyads)"))?;
             let registry = Registry::builtin();
             check_learners(&exp, &registry, &config)?;
             let mut opts = RunOptions::new(out.clone());

@@ -359,3 +359,24 @@ fn absurd_options_and_learner_params_are_refused_with_the_bound() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn command_line_sizes_keep_the_file_bounds() {
+    let dir = tmp("cli-sizes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, COND).unwrap();
+    let out = dir.join("out");
+    let o = crl(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dyads",
+        "4294967295",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("at most 10000000 dyads"), "{}", text(&o));
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -47,3 +47,34 @@ fn committed_table_is_what_the_importer_makes_from_the_raw_data() {
         "the committed human table differs from the importer's output; rerun `crl humans --data ... --table ...`"
     );
 }
+
+#[test]
+fn bad_bytes_and_huge_fields_are_located_and_not_echoed_whole() {
+    let dir = std::env::temp_dir().join(format!("crl-humans-bytes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("t.csv");
+    let mut bytes = format!(
+        "{}\nhuman-high-dynamic,d1,1,top,A,A\n",
+        crl::humans::TABLE_HEADER
+    )
+    .into_bytes();
+    bytes.extend_from_slice(b"human-high-dynamic,d1,2,\xfe,A,A\n");
+    std::fs::write(&p, &bytes).unwrap();
+    let err = crl::humans::read_table(&p).unwrap_err().to_string();
+    assert!(
+        err.ends_with("t.csv:3: column 25: not UTF-8 (byte 0xfe)"),
+        "{err}"
+    );
+    let huge = "x".repeat(1_000_000);
+    let text = format!(
+        "{}\nhuman-high-dynamic,d1,1,{huge},A,A\n",
+        crl::humans::TABLE_HEADER
+    );
+    let err = crl::humans::parse_table(&p, &text).unwrap_err().to_string();
+    assert!(
+        err.contains("t.csv:2:") && err.contains("more bytes"),
+        "{err}"
+    );
+    assert!(err.len() < 1000, "{} bytes", err.len());
+    let _ = std::fs::remove_dir_all(dir);
+}
