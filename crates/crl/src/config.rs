@@ -679,7 +679,7 @@ impl Experiment {
         }
         // The cruising step: how far a body that senses nothing moves in one step.
         let cruise = 2.0 * self.body.k_v * f * self.body.dt;
-        if f > 0.0 && !(cruise < a.reach_radius) {
+        if f > 0.0 && (cruise.is_nan() || cruise >= a.reach_radius) {
             v.fail(
                 "body.dt",
                 num(self.body.dt),

@@ -175,7 +175,7 @@ fn located(msg: &str) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(4096))]
+    #![proptest_config(ProptestConfig::with_cases(16384))]
     /// Configs built from real keys with any values (in the file and through `--set`): never a
     /// panic; always either a valid experiment, whose resolved file loads again to the same
     /// experiment, or an error that says where.
