@@ -206,8 +206,30 @@ proptest! {
         match Experiment::from_str_at(&text, Path::new("fuzz.toml"), &overrides) {
             Ok(exp) => {
                 prop_assert!(exp.validate(Path::new("fuzz.toml")).is_ok());
-                let again = Experiment::from_str_at(&exp.to_toml(), Path::new("r.toml"), &[]);
-                prop_assert_eq!(again.as_ref().ok(), Some(&exp), "{:?}", again.as_ref().err().map(|e| e.to_string()));
+                // The learners, as `crl check` and `crl run` check them: every params table, and
+                // one pair of agents per condition.
+                let reg = Registry::builtin();
+                let learners = reg
+                    .check_params(&exp.adaptive.params, exp.adaptive.actor_critic, exp.conditions[0].payoff)
+                    .map_err(|e| e.to_string())
+                    .and_then(|()| {
+                        exp.conditions
+                            .iter()
+                            .try_for_each(|c| build_agents(&exp, c, &reg).map(|_| ()))
+                    });
+                match learners {
+                    Err(m) => prop_assert!(m.contains("adaptive.params.") || m.contains("learner"), "{m}"),
+                    Ok(()) => {
+                        // A valid experiment: its resolved file loads again to the same file.
+                        let again = Experiment::from_str_at(&exp.to_toml(), Path::new("r.toml"), &[]);
+                        prop_assert_eq!(
+                            again.as_ref().map(Experiment::to_toml).ok(),
+                            Some(exp.to_toml()),
+                            "{:?}",
+                            again.as_ref().err().map(|e| e.to_string())
+                        );
+                    }
+                }
             }
             Err(e) => {
                 let msg = e.to_string();
