@@ -592,6 +592,9 @@ impl Experiment {
             );
         }
         let mut seen = std::collections::BTreeSet::new();
+        // Looked up by name, not by a scan per condition (which is quadratic in their number).
+        let names: std::collections::BTreeSet<&str> =
+            self.conditions.iter().map(|c| c.name.as_str()).collect();
         for (i, c) in self.conditions.iter().enumerate() {
             let key = |f: &str| format!("condition[{i}] ({}).{f}", c.name);
             if c.name.is_empty()
@@ -628,7 +631,7 @@ impl Experiment {
                 v.fail(&key("dyads"), "0".into(), "at least 1 dyad");
             }
             if let Some(b) = &c.baseline
-                && (b == &c.name || !self.conditions.iter().any(|o| &o.name == b))
+                && (b == &c.name || !names.contains(b.as_str()))
             {
                 v.fail(
                     &key("baseline"),
@@ -1003,11 +1006,16 @@ pub fn apply_override(
         value = toml::Value::Float(*i as f64);
     }
     let mut t = target;
-    for part in &parts[..parts.len() - 1] {
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
         t = match t {
-            toml::Value::Table(tab) => tab
-                .entry(part.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+            toml::Value::Table(tab) => tab.entry(part.to_string()).or_insert_with(|| {
+                // An array the file left out starts as the schema's (an element of it can then
+                // be set); a table starts empty.
+                match schema_at(schema, &parts[..=i]) {
+                    Some(a @ toml::Value::Array(_)) => a.clone(),
+                    _ => toml::Value::Table(toml::Table::new()),
+                }
+            }),
             toml::Value::Array(a) => {
                 let n = a.len();
                 part.parse::<usize>()
@@ -1038,18 +1046,30 @@ pub fn apply_override(
     }
 }
 
+/// The node of `schema` at a path, if there is one.
+fn schema_at<'a>(schema: &'a toml::Value, path: &[&str]) -> Option<&'a toml::Value> {
+    path.iter().try_fold(schema, |node, part| match node {
+        toml::Value::Table(t) => t.get(*part),
+        toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?),
+        _ => None,
+    })
+}
+
 /// The keys `--set` may name: the default-filled document, plus the optional keys a file may
 /// leave out (a condition's `human`, `baseline` and `learners`, `[humans].table`), each with a
 /// value of its type.
 fn schema_of(mut doc: toml::Value) -> toml::Value {
     let text = || toml::Value::String(String::new());
+    // A condition's learners start as the experiment's.
+    let learners = schema_at(&doc, &["adaptive", "learners"])
+        .cloned()
+        .unwrap_or_else(|| toml::Value::Array(vec![text(), text()]));
     if let Some(t) = doc.as_table_mut() {
         if let Some(conds) = t.get_mut("condition").and_then(toml::Value::as_array_mut) {
             for c in conds.iter_mut().filter_map(toml::Value::as_table_mut) {
                 c.entry("human").or_insert_with(text);
                 c.entry("baseline").or_insert_with(text);
-                c.entry("learners")
-                    .or_insert_with(|| toml::Value::Array(vec![text(), text()]));
+                c.entry("learners").or_insert_with(|| learners.clone());
             }
         }
         t.entry("humans").or_insert_with(|| {
@@ -1381,6 +1401,12 @@ dyads = 50
         assert_eq!(e.adaptive.params["q-softmax"]["tau"].as_integer(), Some(2));
         assert_eq!(e.arena.top, [1.0, 5.2]);
         assert_eq!(e.arena.start_1, [-4.0, 3.0]);
+        // One element of an array the file left out: the other keeps the value in force.
+        let e = load(MIN, &["condition.0.learners.1=random"]).unwrap();
+        assert_eq!(
+            e.conditions[0].learners,
+            Some(["actor-critic".to_string(), "random".to_string()])
+        );
         for (set, want) in [
             ("arena.top.2=1", "allowed here: 0..2"),
             ("adaptive.params.q-softmax=1", "adaptive.params.LEARNER.KEY"),
