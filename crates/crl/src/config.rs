@@ -1135,9 +1135,23 @@ pub fn clip_to(s: &str, n: usize) -> String {
     }
 }
 
-/// Every line of a (toml) message cut by [`clip`], so an echoed source line stays short.
+/// Every line of a (toml) message cut by [`clip`], so an echoed source line stays short; serde's
+/// integer type names spelled out as their ranges.
 fn clip_lines(s: &str) -> String {
-    s.lines().map(clip).collect::<Vec<_>>().join("\n")
+    s.lines()
+        .map(|l| {
+            clip(l)
+                .replace(
+                    "expected u32",
+                    &format!("expected an integer in 0..={}", u32::MAX),
+                )
+                .replace(
+                    "expected u64",
+                    &format!("expected an integer in 0..={}", u64::MAX),
+                )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// A fixed-size array read from a sequence of exactly `N` elements (serde's own arrays ignore
@@ -1433,6 +1447,16 @@ dyads = 50
             "{err}"
         );
         // A large seed in the file survives another override.
+        let text = format!("[experiment]\nseed = 18446744073709551616\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("line 2") && err.contains("0..=18446744073709551615"),
+            "{err}"
+        );
+        let err = load(MIN, &["condition.0.rounds=4294967296"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("an integer in 0..=4294967295"), "{err}");
         let text = format!("[experiment]\nseed = 18446744073709551615\n{MIN}");
         let e = load(&text, &["body.dt=0.001"]).unwrap();
         assert_eq!(e.experiment.seed, u64::MAX);

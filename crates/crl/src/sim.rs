@@ -584,3 +584,23 @@ fn convergence(history: &[[[[f64; 3]; 3]; 2]]) -> f64 {
     }
     worst
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dyad_reserves_its_records_as_it_plays_not_all_up_front() {
+        let text = "[[condition]]\nname = \"c\"\nmodel = \"crl\"\npayoff = { high = 4, low = 1 }\nrounds = 3\ndyads = 1\n";
+        let exp = Experiment::from_str_at(text, std::path::Path::new("t.toml"), &[]).unwrap();
+        let c = &exp.conditions[0];
+        let world = World::new(&exp, c);
+        let agents = build_agents(&exp, c, &Registry::builtin()).unwrap();
+        // u32::MAX rounds would ask for hundreds of gigabytes at once.
+        let run = DyadRun::new(&world, agents, u32::MAX, 0, 1);
+        assert!(run.records.capacity() <= 1024, "{}", run.records.capacity());
+        let agents = build_agents(&exp, c, &Registry::builtin()).unwrap();
+        let run = DyadRun::new(&world, agents, 3, 0, 1);
+        assert!(run.records.capacity() >= 3);
+    }
+}
