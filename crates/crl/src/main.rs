@@ -152,7 +152,9 @@ fn main() -> ExitCode {
         // stop quietly, as command-line tools do.
         Ok(Err(CliError::Closed)) => ExitCode::SUCCESS,
         Ok(Err(CliError::Message(e))) => {
-            let _ = writeln!(std::io::stderr(), "error: {e}");
+            // No line of a message echoes a huge argument or file line whole.
+            let e: Vec<String> = e.lines().map(|l| crl::config::clip_to(l, 1000)).collect();
+            let _ = writeln!(std::io::stderr(), "error: {}", e.join("\n"));
             ExitCode::FAILURE
         }
         Err(_) => ExitCode::from(2),

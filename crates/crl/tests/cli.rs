@@ -378,5 +378,18 @@ fn command_line_sizes_keep_the_file_bounds() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("at most 10000000 dyads"), "{}", text(&o));
     assert!(!out.exists());
+    // A huge argument is not echoed whole.
+    let huge = format!("c:{}", "9".repeat(100_000));
+    let o = crl(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--record",
+        &huge,
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("--record c:999"), "{}", text(&o));
+    assert!(o.stderr.len() < 2000, "{} bytes", o.stderr.len());
     let _ = std::fs::remove_dir_all(dir);
 }
