@@ -134,12 +134,14 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             let code = e.exit_code();
+            let stream = if e.use_stderr() {
+                "standard error"
+            } else {
+                "standard output"
+            };
             return match e.print() {
                 Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
-                    let _ = writeln!(
-                        std::io::stderr(),
-                        "error: cannot write to standard output: {io}"
-                    );
+                    let _ = writeln!(std::io::stderr(), "error: cannot write to {stream}: {io}");
                     ExitCode::FAILURE
                 }
                 _ => ExitCode::from(u8::try_from(code).unwrap_or(2)),
