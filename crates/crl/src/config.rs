@@ -55,10 +55,12 @@ pub enum ConfigError {
         reason: String,
     },
     /// The preset named cannot be found or read, or holds what a preset may not.
-    #[error("{file}: preset `{preset}`: {reason}")]
+    #[error("{file}{at}: `reactive.preset`: preset `{preset}`: {reason}")]
     Preset {
         /// The experiment file.
         file: PathBuf,
+        /// Where the preset was chosen: `:LINE:COLUMN` of the file's key, or ` (command line)`.
+        at: String,
         /// The preset as named.
         preset: String,
         /// Why it was refused.
@@ -143,14 +145,18 @@ impl Default for ExperimentSection {
 #[serde(deny_unknown_fields, default)]
 pub struct ArenaSection {
     /// Top spot centre. Default [0, 5.2].
+    #[serde(deserialize_with = "exact")]
     pub top: [f64; 2],
     /// Bottom spot centre. Default [0, 0.2].
+    #[serde(deserialize_with = "exact")]
     pub bottom: [f64; 2],
     /// Player 1 start. Default [-4, 2.7].
+    #[serde(deserialize_with = "exact")]
     pub start_1: [f64; 2],
     /// Player 1 heading, degrees (0 = +x). Default 0.
     pub heading_1_deg: f64,
     /// Player 2 start. Default [4, 2.7].
+    #[serde(deserialize_with = "exact")]
     pub start_2: [f64; 2],
     /// Player 2 heading, degrees. Default 180.
     pub heading_2_deg: f64,
@@ -341,6 +347,7 @@ impl ReactiveSection {
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptiveSection {
     /// Learner names for player 1 and player 2 (registry names). Default actor-critic for both.
+    #[serde(deserialize_with = "exact")]
     pub learners: [String; 2],
     /// The paper's actor-critic constants.
     #[serde(rename = "actor-critic")]
@@ -429,7 +436,11 @@ pub struct ConditionSection {
     /// Dyads.
     pub dyads: u32,
     /// Learner names for this condition, overriding `[adaptive].learners`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub learners: Option<[String; 2]>,
     /// Another condition of this file this one is compared with by Mann-Whitney on every metric
     /// (the ablation compares each ablated model with full CRL).
@@ -487,9 +498,13 @@ pub struct Experiment {
 impl Experiment {
     /// Read, parse, apply `--set` overrides, fill defaults and validate an experiment file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
             file: path.to_owned(),
             source,
+        })?;
+        let text = utf8_text(bytes).map_err(|e| ConfigError::Parse {
+            file: path.to_owned(),
+            message: format!("{e}; an experiment file is UTF-8 text"),
         })?;
         let mut exp = Self::from_str_at(&text, path, overrides)?;
         exp.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -505,13 +520,28 @@ impl Experiment {
     pub fn from_str_at(text: &str, path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let parse_err = |e: toml::de::Error| ConfigError::Parse {
             file: path.to_owned(),
-            message: e.to_string().trim_end().to_string(),
+            message: clip_lines(e.to_string().trim_end()),
         };
         let mut exp: Experiment = toml::from_str(text).map_err(parse_err)?;
         // `reactive.preset=...` (and `--preset`, which is passed as one) chooses the preset; it
         // is resolved against the working folder, the file's own key against the file's folder.
         let (presets, overrides): (Vec<&String>, Vec<&String>) =
             overrides.iter().partition(|o| is_preset_override(o));
+        // The seed is a u64, which a TOML document value (an i64) cannot hold: an override of it
+        // is set apart and parsed as a u64, whichever way the rest is applied.
+        let (seeds, overrides): (Vec<&String>, Vec<&String>) =
+            overrides.into_iter().partition(|o| {
+                o.split_once('=')
+                    .is_some_and(|(k, _)| k.trim() == "experiment.seed")
+            });
+        let mut seed_override = None;
+        for o in seeds {
+            let raw = o.split_once('=').map(|(_, v)| v.trim()).unwrap_or_default();
+            seed_override = Some(raw.parse::<u64>().map_err(|_| ConfigError::Override {
+                arg: clip(o),
+                reason: format!("`experiment.seed`: an integer in 0..={}", u64::MAX),
+            })?);
+        }
         let overrides: Vec<String> = overrides.into_iter().cloned().collect();
         let mut chosen: Option<(String, PathBuf)> = None;
         for o in presets {
@@ -544,9 +574,12 @@ impl Experiment {
                     message: err.to_string(),
                 })
             };
+            // The file's seed is set apart too, so that the document never holds a u64.
+            let seed = exp.experiment.seed;
+            exp.experiment.seed = 0;
             let mut filled = exp.clone();
             filled.reactive.fill();
-            let filled = to_doc(&filled)?;
+            let filled = schema_of(to_doc(&filled)?);
             let mut doc = to_doc(&exp)?;
             for o in &overrides {
                 apply_override(&filled, &mut doc, o)?;
@@ -554,9 +587,13 @@ impl Experiment {
             exp = doc
                 .try_into()
                 .map_err(|e: toml::de::Error| ConfigError::Override {
-                    arg: overrides.join(" "),
-                    reason: e.to_string().trim_end().to_string(),
+                    arg: clip(&overrides.join(" ")),
+                    reason: clip_lines(e.to_string().trim_end()),
                 })?;
+            exp.experiment.seed = seed;
+        }
+        if let Some(seed) = seed_override {
+            exp.experiment.seed = seed;
         }
         exp.reactive.fill();
         exp.validate_text(path, Some(text))?;
@@ -637,13 +674,18 @@ impl Experiment {
         let ac = &self.adaptive.actor_critic;
         v.range("adaptive.actor-critic.gamma", ac.gamma, 0.0, 1.0);
         v.range("adaptive.actor-critic.eta", ac.eta, 0.0, 1.0);
-        v.non_negative("adaptive.actor-critic.delta", ac.delta);
+        v.range("adaptive.actor-critic.delta", ac.delta, 0.0, 1.0);
         v.positive("rounds.timeout_s", self.rounds.timeout_s);
-        if self.rounds.timeout_s / self.body.dt > 1e9 {
+        if self.rounds.timeout_s / self.body.dt > bounds::MAX_STEPS as f64 {
             v.fail(
                 "rounds.timeout_s",
-                self.rounds.timeout_s.to_string(),
-                "timeout_s / dt must stay below 1e9 steps",
+                num(self.rounds.timeout_s),
+                &format!(
+                    "at most {} steps per round: timeout_s / dt = {:.0} (dt = {})",
+                    bounds::MAX_STEPS,
+                    self.rounds.timeout_s / self.body.dt,
+                    self.body.dt
+                ),
             );
         }
         if self.conditions.is_empty() {
@@ -654,6 +696,9 @@ impl Experiment {
             );
         }
         let mut seen = std::collections::BTreeSet::new();
+        // Looked up by name, not by a scan per condition (which is quadratic in their number).
+        let names: std::collections::BTreeSet<&str> =
+            self.conditions.iter().map(|c| c.name.as_str()).collect();
         for (i, c) in self.conditions.iter().enumerate() {
             let key = |f: &str| format!("condition[{i}] ({}).{f}", c.name);
             if c.name.is_empty()
@@ -679,7 +724,7 @@ impl Experiment {
             if !(c.payoff.high.is_finite() && c.payoff.high >= c.payoff.low) {
                 v.fail(
                     &key("payoff.high"),
-                    c.payoff.high.to_string(),
+                    num(c.payoff.high),
                     "a finite number >= payoff.low",
                 );
             }
@@ -690,7 +735,7 @@ impl Experiment {
                 v.fail(&key("dyads"), "0".into(), "at least 1 dyad");
             }
             if let Some(b) = &c.baseline
-                && (b == &c.name || !self.conditions.iter().any(|o| &o.name == b))
+                && (b == &c.name || !names.contains(b.as_str()))
             {
                 v.fail(
                     &key("baseline"),
@@ -710,9 +755,145 @@ impl Experiment {
                 }
             }
         }
+        self.validate_bounds(&mut v);
         match v.err {
             Some(e) => Err(e),
             None => Ok(()),
+        }
+    }
+
+    /// The bounds of [`bounds`]: what a value must keep to make physical and numerical sense, and
+    /// what a run can hold and store. One check per bound, section by section.
+    fn validate_bounds(&self, v: &mut Validator<'_>) {
+        let a = &self.arena;
+        if a.tie_radius < a.reach_radius {
+            v.fail(
+                "arena.tie_radius",
+                num(a.tie_radius),
+                &format!(
+                    "at least arena.reach_radius = {}: a body within reach of a spot is within its tie radius",
+                    a.reach_radius
+                ),
+            );
+        }
+        let f = self.reactive.params().forward;
+        if !(f.is_finite() && f > 0.0) {
+            v.fail(
+                "reactive.forward",
+                num(f),
+                "a finite number > 0: the paper's forward speed of a body that senses nothing",
+            );
+        }
+        // The cruising step: how far a body that senses nothing moves in one step.
+        let cruise = 2.0 * self.body.k_v * f * self.body.dt;
+        if f > 0.0 && (cruise.is_nan() || cruise >= a.reach_radius) {
+            v.fail(
+                "body.dt",
+                num(self.body.dt),
+                &format!(
+                    "a body that senses nothing moves 2 k_v f dt = {cruise:.3e} per step (k_v = {}, f = {}); it must stay below arena.reach_radius = {}, or a body steps over a spot: dt < {:.3e}",
+                    num(self.body.k_v),
+                    num(f),
+                    a.reach_radius,
+                    a.reach_radius / (2.0 * self.body.k_v * f)
+                ),
+            );
+        }
+        let s = &self.sensors;
+        for (k, x) in [
+            ("sensors.agent_noise", s.agent_noise),
+            ("sensors.spot_noise", s.spot_noise),
+        ] {
+            if x > bounds::MAX_NOISE {
+                v.fail(
+                    k,
+                    num(x),
+                    &format!(
+                        "at most {}: a sensor reads an activation in [0, 1]",
+                        bounds::MAX_NOISE
+                    ),
+                );
+            }
+        }
+        let r = self.reactive.params();
+        for (name, b) in [
+            ("seek_high", r.seek_high),
+            ("seek_low", r.seek_low),
+            ("avoid", r.avoid),
+        ] {
+            if b.k.abs() > bounds::MAX_EXPONENT {
+                v.fail(
+                    &format!("reactive.{name}.k"),
+                    num(b.k),
+                    &format!(
+                        "a number in [-{m}, {m}]: exp(k s) of an activation s near 1 must stay finite",
+                        m = bounds::MAX_EXPONENT
+                    ),
+                );
+            }
+            if b.c > bounds::MAX_GAIN {
+                v.fail(
+                    &format!("reactive.{name}.c"),
+                    num(b.c),
+                    &format!("at most {}", bounds::MAX_GAIN),
+                );
+            }
+        }
+        if self.reactive.reference_payoff > bounds::MAX_PAYOFF {
+            v.fail(
+                "reactive.reference_payoff",
+                num(self.reactive.reference_payoff),
+                &format!("at most {}", bounds::MAX_PAYOFF),
+            );
+        }
+        if self.rounds.max_replays > bounds::MAX_REPLAYS {
+            v.fail(
+                "rounds.max_replays",
+                self.rounds.max_replays.to_string(),
+                &format!(
+                    "at most {}: every replay is another round of play",
+                    bounds::MAX_REPLAYS
+                ),
+            );
+        }
+        let mut total: u64 = 0;
+        for (i, c) in self.conditions.iter().enumerate() {
+            let key = |f: &str| format!("condition[{i}] ({}).{f}", c.name);
+            if c.payoff.high > bounds::MAX_PAYOFF {
+                v.fail(
+                    &key("payoff.high"),
+                    num(c.payoff.high),
+                    &format!("at most {}", bounds::MAX_PAYOFF),
+                );
+            }
+            if c.rounds > bounds::MAX_ROUNDS {
+                v.fail(
+                    &key("rounds"),
+                    c.rounds.to_string(),
+                    &format!(
+                        "at most {} rounds per dyad: a dyad's rounds are held in memory while it plays",
+                        bounds::MAX_ROUNDS
+                    ),
+                );
+            }
+            if c.dyads > bounds::MAX_DYADS {
+                v.fail(
+                    &key("dyads"),
+                    c.dyads.to_string(),
+                    &format!("at most {} dyads per condition", bounds::MAX_DYADS),
+                );
+            }
+            total = total.saturating_add(c.rounds as u64 * c.dyads as u64);
+            if total > bounds::MAX_TOTAL_ROUNDS {
+                v.fail(
+                    &key("dyads"),
+                    c.dyads.to_string(),
+                    &format!(
+                        "at most {} rounds in all conditions (rounds x dyads, summed; here {total} up to this condition): every round is a row of rounds.csv and a stability value the summary holds in memory",
+                        bounds::MAX_TOTAL_ROUNDS
+                    ),
+                );
+            }
         }
     }
 
@@ -725,6 +906,32 @@ impl Experiment {
     pub fn max_steps(&self) -> u32 {
         (self.rounds.timeout_s / self.body.dt).round().max(1.0) as u32
     }
+}
+
+/// The bounds an experiment must keep beyond each value's own range (`docs/model.md`, "Bounds").
+pub mod bounds {
+    /// Steps in one round (`rounds.timeout_s / body.dt`): 2000 s of play at the default step,
+    /// more than 400 times the 2017 simulator's 4.8 s timeout.
+    pub const MAX_STEPS: u32 = 1_000_000;
+    /// Counted rounds per dyad: a dyad's round records are held in memory while it plays.
+    pub const MAX_ROUNDS: u32 = 1_000_000;
+    /// Dyads per condition.
+    pub const MAX_DYADS: u32 = 10_000_000;
+    /// Rounds of all dyads of all conditions (one row of `rounds.csv` each, and one pooled
+    /// stability value held in memory by the summary).
+    pub const MAX_TOTAL_ROUNDS: u64 = 1_000_000_000;
+    /// Consecutive replays of a round (timeout policy `replay`).
+    pub const MAX_REPLAYS: u32 = 1_000;
+    /// Sensor noise sigma: a reading is an activation in [0, 1].
+    pub const MAX_NOISE: f64 = 1.0;
+    /// `|k|` of an exponential transfer `c exp(k s)`.
+    pub const MAX_EXPONENT: f64 = 100.0;
+    /// Gain `c` of a transfer.
+    pub const MAX_GAIN: f64 = 1.0e6;
+    /// A payoff (a condition's high payoff, the reference payoff): the reactive gains scale with it.
+    pub const MAX_PAYOFF: f64 = 1.0e6;
+    /// Worker threads of a run.
+    pub const MAX_THREADS: usize = 1024;
 }
 
 struct Validator<'a> {
@@ -778,6 +985,16 @@ pub fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
     None
 }
 
+/// As [`locate`], and a table key (`adaptive.params.NAME`) at its own header `[adaptive.params.NAME]`.
+pub fn locate_key(text: &str, key: &str) -> Option<(usize, usize)> {
+    locate(text, key).or_else(|| {
+        let header = format!("[{key}]");
+        text.lines()
+            .position(|l| l.trim() == header)
+            .map(|i| (i + 1, 1))
+    })
+}
+
 impl Validator<'_> {
     fn fail(&mut self, key: &str, value: String, allowed: &str) {
         if self.err.is_none() {
@@ -789,30 +1006,30 @@ impl Validator<'_> {
             self.err = Some(ConfigError::Invalid {
                 at,
                 file: self.file.to_owned(),
-                key: key.to_owned(),
-                value,
+                key: clip(key),
+                value: clip(&value),
                 allowed: allowed.to_owned(),
             });
         }
     }
     fn finite(&mut self, key: &str, x: f64) {
         if !x.is_finite() {
-            self.fail(key, x.to_string(), "a finite number");
+            self.fail(key, num(x), "a finite number");
         }
     }
     fn positive(&mut self, key: &str, x: f64) {
         if !(x.is_finite() && x > 0.0) {
-            self.fail(key, x.to_string(), "a finite number > 0");
+            self.fail(key, num(x), "a finite number > 0");
         }
     }
     fn non_negative(&mut self, key: &str, x: f64) {
         if !(x.is_finite() && x >= 0.0) {
-            self.fail(key, x.to_string(), "a finite number >= 0");
+            self.fail(key, num(x), "a finite number >= 0");
         }
     }
     fn range(&mut self, key: &str, x: f64, lo: f64, hi: f64) {
         if !(x.is_finite() && x >= lo && x <= hi) {
-            self.fail(key, x.to_string(), &format!("a number in [{lo}, {hi}]"));
+            self.fail(key, num(x), &format!("a number in [{lo}, {hi}]"));
         }
     }
 }
@@ -827,7 +1044,7 @@ pub fn apply_override(
     arg: &str,
 ) -> Result<(), ConfigError> {
     let bad = |reason: String| ConfigError::Override {
-        arg: arg.to_owned(),
+        arg: clip(arg),
         reason,
     };
     let (key, raw) = arg
@@ -838,21 +1055,37 @@ pub fn apply_override(
     if parts.iter().any(|p| p.is_empty()) {
         return Err(bad("empty key".into()));
     }
+    // `[adaptive.params.NAME]` tables are free-form here; the registry checks their learner
+    // names and keys.
+    let free = parts.len() >= 2 && parts[..2] == ["adaptive", "params"];
+    if free && parts.len() != 4 {
+        return Err(bad(
+            "learner parameters are set as adaptive.params.LEARNER.KEY=VALUE".into(),
+        ));
+    }
     let mut node = schema;
     for (i, part) in parts.iter().enumerate() {
+        if free && i >= 2 {
+            break;
+        }
         node = match node {
             toml::Value::Table(t) => t.get(*part).ok_or_else(|| {
                 let allowed: Vec<&str> = t.keys().map(String::as_str).collect();
                 bad(format!(
-                    "unknown key `{part}`; allowed here: {}",
+                    "unknown key `{}`; allowed here: {}",
+                    clip(part),
                     allowed.join(", ")
                 ))
             })?,
             toml::Value::Array(a) => {
                 let n = a.len();
                 let idx = part.parse::<usize>().ok().filter(|&j| j < n);
-                idx.map(|j| &a[j])
-                    .ok_or_else(|| bad(format!("`{part}` is not an index below {n}")))?
+                idx.map(|j| &a[j]).ok_or_else(|| {
+                    bad(format!(
+                        "`{}` is not an index: allowed here: 0..{n}",
+                        clip(part)
+                    ))
+                })?
             }
             _ => {
                 return Err(bad(format!(
@@ -862,28 +1095,55 @@ pub fn apply_override(
             }
         };
     }
-    if node.is_table() {
-        return Err(bad(format!("`{key}` is a section, not a value")));
+    if node.is_table() && !free {
+        let keys: Vec<&str> = node
+            .as_table()
+            .map(|t| t.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        return Err(bad(format!(
+            "`{key}` is a section, not a value; its keys: {}",
+            keys.join(", ")
+        )));
     }
     // Keep floats floats: `body.dt=1` means 1.0.
     if let (toml::Value::Float(_), toml::Value::Integer(i)) = (node, &value) {
         value = toml::Value::Float(*i as f64);
     }
     let mut t = target;
-    for part in &parts[..parts.len() - 1] {
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
         t = match t {
-            toml::Value::Table(tab) => tab
-                .entry(part.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+            toml::Value::Table(tab) => tab.entry(part.to_string()).or_insert_with(|| {
+                // An array the file left out starts as the schema's (an element of it can then
+                // be set); a table starts empty.
+                match schema_at(schema, &parts[..=i]) {
+                    Some(a @ toml::Value::Array(_)) => a.clone(),
+                    _ => toml::Value::Table(toml::Table::new()),
+                }
+            }),
             toml::Value::Array(a) => {
-                &mut a[part.parse::<usize>().expect("checked against the schema")]
+                let n = a.len();
+                part.parse::<usize>()
+                    .ok()
+                    .and_then(|j| a.get_mut(j))
+                    .ok_or_else(|| bad(format!("`{part}` is not an index below {n}")))?
             }
             _ => return Err(bad(format!("`{key}` cannot be set"))),
         };
     }
+    let last = parts[parts.len() - 1];
     match t {
         toml::Value::Table(tab) => {
-            tab.insert(parts[parts.len() - 1].to_string(), value);
+            tab.insert(last.to_string(), value);
+            Ok(())
+        }
+        toml::Value::Array(a) => {
+            let n = a.len();
+            let slot = last
+                .parse::<usize>()
+                .ok()
+                .and_then(|j| a.get_mut(j))
+                .ok_or_else(|| bad(format!("`{last}` is not an index below {n}")))?;
+            *slot = value;
             Ok(())
         }
         _ => Err(bad(format!("`{key}` cannot be set"))),
@@ -900,9 +1160,15 @@ pub fn is_preset_override(o: &str) -> bool {
 /// A shipped name comes from [`PRESETS`]; anything else that looks like a file (ends in `.toml`
 /// or has a path separator) is read from `base.join(reference)` and recorded by its absolute
 /// path.
-fn preset_source(reference: &str, base: &Path, file: &Path) -> Result<PresetSource, ConfigError> {
+fn preset_source(
+    reference: &str,
+    base: &Path,
+    file: &Path,
+    at: &str,
+) -> Result<PresetSource, ConfigError> {
     let fail = |reason: String| ConfigError::Preset {
         file: file.to_owned(),
+        at: at.to_owned(),
         preset: reference.to_owned(),
         reason,
     };
@@ -1013,8 +1279,17 @@ fn with_preset(
     base: &Path,
     overrides: &[String],
 ) -> Result<Experiment, ConfigError> {
+    // A preset named by the file is located at its key; one from the command line says so.
+    let at = if base.as_os_str().is_empty() {
+        " (command line)".to_owned()
+    } else {
+        locate(text, "reactive.preset")
+            .map(|(l, c)| format!(":{l}:{c}"))
+            .unwrap_or_default()
+    };
     let fail = |reason: String| ConfigError::Preset {
         file: path.to_owned(),
+        at: at.clone(),
         preset: reference.to_owned(),
         reason,
     };
@@ -1022,7 +1297,7 @@ fn with_preset(
         name,
         text: ptext,
         label,
-    } = preset_source(reference, base, path)?;
+    } = preset_source(reference, base, path, &at)?;
     // The preset on its own: TOML, known keys with values of the right type, model sections only.
     toml::from_str::<Experiment>(&ptext)
         .map_err(|e| fail(format!("{label}: {}", e.to_string().trim_end())))?;
@@ -1083,10 +1358,13 @@ fn with_preset(
         };
         let mut filled: Experiment = doc.clone().try_into().map_err(to_err)?;
         filled.reactive.fill();
-        let schema = toml::Value::try_from(&filled).map_err(|err| ConfigError::Parse {
-            file: path.to_owned(),
-            message: err.to_string(),
-        })?;
+        let schema =
+            schema_of(
+                toml::Value::try_from(&filled).map_err(|err| ConfigError::Parse {
+                    file: path.to_owned(),
+                    message: err.to_string(),
+                })?,
+            );
         let mut before = BTreeMap::new();
         flatten(&doc, "", &mut before);
         for o in overrides {
@@ -1120,6 +1398,137 @@ fn with_preset(
             arg: overrides.join(" "),
             reason: e.to_string().trim_end().to_string(),
         })
+}
+
+/// The node of `schema` at a path, if there is one.
+fn schema_at<'a>(schema: &'a toml::Value, path: &[&str]) -> Option<&'a toml::Value> {
+    path.iter().try_fold(schema, |node, part| match node {
+        toml::Value::Table(t) => t.get(*part),
+        toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?),
+        _ => None,
+    })
+}
+
+/// The keys `--set` may name: the default-filled document, plus the optional keys a file may
+/// leave out (a condition's `human`, `baseline` and `learners`, `[humans].table`), each with a
+/// value of its type.
+fn schema_of(mut doc: toml::Value) -> toml::Value {
+    let text = || toml::Value::String(String::new());
+    // A condition's learners start as the experiment's.
+    let learners = schema_at(&doc, &["adaptive", "learners"])
+        .cloned()
+        .unwrap_or_else(|| toml::Value::Array(vec![text(), text()]));
+    if let Some(t) = doc.as_table_mut() {
+        if let Some(conds) = t.get_mut("condition").and_then(toml::Value::as_array_mut) {
+            for c in conds.iter_mut().filter_map(toml::Value::as_table_mut) {
+                c.entry("human").or_insert_with(text);
+                c.entry("baseline").or_insert_with(text);
+                c.entry("learners").or_insert_with(|| learners.clone());
+            }
+        }
+        t.entry("humans").or_insert_with(|| {
+            toml::Value::Table(toml::Table::from_iter([("table".to_string(), text())]))
+        });
+    }
+    doc
+}
+
+/// Where a text file stops being UTF-8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("line {line}, column {column}: not UTF-8 (byte 0x{byte:02x})")]
+pub struct NotUtf8 {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in bytes.
+    pub column: usize,
+    /// The first byte that is not UTF-8.
+    pub byte: u8,
+}
+
+/// The bytes of a text file as text, or where they stop being UTF-8.
+pub fn utf8_text(bytes: Vec<u8>) -> Result<String, NotUtf8> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let start = bytes[..at]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        NotUtf8 {
+            line: bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1,
+            column: at - start + 1,
+            byte: bytes[at],
+        }
+    })
+}
+
+/// A number as a message shows it: as written when short, in exponent form when long.
+fn num(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 16 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Longest text of a value or key echoed in a message, in characters.
+const ECHO: usize = 120;
+
+/// `s` cut to [`ECHO`] characters, saying how much was left out: a message never echoes a huge
+/// value whole.
+fn clip(s: &str) -> String {
+    clip_to(s, ECHO)
+}
+
+/// `s` cut to `n` characters, saying how much was left out.
+pub fn clip_to(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
+        None => s.to_owned(),
+        Some((i, _)) => format!("{}... ({} more bytes)", &s[..i], s.len() - i),
+    }
+}
+
+/// Every line of a (toml) message cut by [`clip`], so an echoed source line stays short; serde's
+/// integer type names spelled out as their ranges.
+fn clip_lines(s: &str) -> String {
+    s.lines()
+        .map(|l| {
+            clip(l)
+                .replace(
+                    "expected u32",
+                    &format!("expected an integer in 0..={}", u32::MAX),
+                )
+                .replace(
+                    "expected u64",
+                    &format!("expected an integer in 0..={}", u64::MAX),
+                )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A fixed-size array read from a sequence of exactly `N` elements (serde's own arrays ignore
+/// extra elements in TOML).
+fn exact<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    let n = v.len();
+    v.try_into().map_err(|_| {
+        serde::de::Error::custom(format!("expected an array of {N} elements, found {n}"))
+    })
+}
+
+/// [`exact`] for an optional key.
+fn exact_opt<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    exact(d).map(Some)
 }
 
 fn parse_value(raw: &str) -> toml::Value {
@@ -1413,5 +1822,216 @@ dyads = 50
         // A resolved shipped preset loads again to the same experiment, without conflict.
         let e = load(MIN, &["reactive.preset=paper-linear"]).unwrap();
         assert_eq!(load(&e.to_toml(), &[]).unwrap(), e);
+    }
+
+    #[test]
+    fn absurd_values_are_refused_with_their_bound() {
+        let cases: &[(&str, &str, &str)] = &[
+            (
+                "adaptive.actor-critic.delta=1e308",
+                "adaptive.actor-critic.delta",
+                "[0, 1]",
+            ),
+            ("body.dt=10", "body.dt", "dt < 5.711e-2"),
+            (
+                "body.k_v=1e300",
+                "k_v = 1e300",
+                "below arena.reach_radius = 0.675",
+            ),
+            ("reactive.forward=-1", "reactive.forward", "> 0"),
+            (
+                "arena.tie_radius=0.5",
+                "arena.tie_radius",
+                "at least arena.reach_radius = 0.675",
+            ),
+            (
+                "rounds.timeout_s=1999999",
+                "rounds.timeout_s",
+                "at most 1000000 steps per round",
+            ),
+            (
+                "condition.0.rounds=4294967295",
+                "rounds",
+                "at most 1000000 rounds per dyad",
+            ),
+            (
+                "condition.0.dyads=4294967295",
+                "dyads",
+                "at most 10000000 dyads",
+            ),
+            ("sensors.agent_noise=5", "sensors.agent_noise", "at most 1"),
+            ("reactive.avoid.k=1000", "reactive.avoid.k", "[-100, 100]"),
+            (
+                "rounds.max_replays=4294967295",
+                "rounds.max_replays",
+                "at most 1000",
+            ),
+        ];
+        for (set, key, bound) in cases {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(key) && err.contains(bound), "{set}: {err}");
+        }
+        // Every round of every condition counts towards the total.
+        let err = load(
+            MIN,
+            &["condition.0.rounds=1000000", "condition.0.dyads=1001"],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("at most 1000000000 rounds in all"), "{err}");
+        // At the bounds themselves a file is accepted.
+        let e = load(
+            MIN,
+            &[
+                "adaptive.actor-critic.delta=1",
+                "arena.tie_radius=0.675",
+                "rounds.timeout_s=2000",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.max_steps(), bounds::MAX_STEPS);
+        assert!(
+            load(
+                MIN,
+                &["condition.0.rounds=1000000", "condition.0.dyads=1000"]
+            )
+            .is_ok()
+        );
+        // A cruising step of 2 * 19.7 * 0.3 * dt just below the reach radius passes.
+        assert!(load(MIN, &["body.dt=0.057"]).is_ok());
+    }
+
+    #[test]
+    fn every_shipped_experiment_keeps_the_bounds() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+        let mut n = 0;
+        for f in std::fs::read_dir(&dir).unwrap() {
+            let p = f.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                Experiment::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "{n} experiment files");
+    }
+
+    #[test]
+    fn set_reaches_optional_keys_and_array_elements() {
+        let e = load(
+            MIN,
+            &[
+                "humans.table=h.csv",
+                "condition.0.human=human-high-dynamic",
+                "condition.0.learners=[\"random\", \"random\"]",
+                "adaptive.params.q-softmax.tau=2",
+                "arena.top.0=1",
+                "arena.start_1.1=3",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.humans.as_ref().unwrap().table, PathBuf::from("h.csv"));
+        assert_eq!(e.conditions[0].human.as_deref(), Some("human-high-dynamic"));
+        assert_eq!(e.conditions[0].learners.as_ref().unwrap()[1], "random");
+        assert_eq!(e.adaptive.params["q-softmax"]["tau"].as_integer(), Some(2));
+        assert_eq!(e.arena.top, [1.0, 5.2]);
+        assert_eq!(e.arena.start_1, [-4.0, 3.0]);
+        // One element of an array the file left out: the other keeps the value in force.
+        let e = load(MIN, &["condition.0.learners.1=random"]).unwrap();
+        assert_eq!(
+            e.conditions[0].learners,
+            Some(["actor-critic".to_string(), "random".to_string()])
+        );
+        for (set, want) in [
+            ("arena.top.2=1", "allowed here: 0..2"),
+            ("adaptive.params.q-softmax=1", "adaptive.params.LEARNER.KEY"),
+            ("body=1", "its keys: dt, k_v, k_w"),
+            (
+                "condition.0.speed=1",
+                "allowed here: baseline, dyads, human",
+            ),
+        ] {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(want), "{set}: {err}");
+        }
+    }
+
+    #[test]
+    fn seeds_cover_the_u64_range_and_say_so() {
+        let e = load(MIN, &["experiment.seed=18446744073709551615"]).unwrap();
+        assert_eq!(e.experiment.seed, u64::MAX);
+        let err = load(MIN, &["experiment.seed=18446744073709551616"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("an integer in 0..=18446744073709551615"),
+            "{err}"
+        );
+        // A large seed in the file survives another override.
+        let text = format!("[experiment]\nseed = 18446744073709551616\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("line 2") && err.contains("0..=18446744073709551615"),
+            "{err}"
+        );
+        let err = load(MIN, &["condition.0.rounds=4294967296"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("an integer in 0..=4294967295"), "{err}");
+        let text = format!("[experiment]\nseed = 18446744073709551615\n{MIN}");
+        let e = load(&text, &["body.dt=0.001"]).unwrap();
+        assert_eq!(e.experiment.seed, u64::MAX);
+    }
+
+    #[test]
+    fn arrays_of_the_wrong_length_are_refused_in_the_file_as_through_set() {
+        let text = format!("[arena]\ntop = [0.0, 5.2, 1.0]\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("line 2") && err.contains("2 elements, found 3"),
+            "{err}"
+        );
+        let err = load(MIN, &["arena.top=[0.0, 5.2, 1.0]"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("2 elements, found 3"), "{err}");
+        let text = format!("[adaptive]\nlearners = [\"random\"]\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(err.contains("2 elements, found 1"), "{err}");
+    }
+
+    #[test]
+    fn a_huge_line_is_not_echoed_whole() {
+        let long = "1".repeat(1_000_000);
+        let err = load(&format!("[body]\ndt = {long}\n{MIN}"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("line 2") && err.contains("more bytes"),
+            "{err}"
+        );
+        assert!(err.len() < 1000, "{} bytes", err.len());
+        let err = load(MIN, &[&format!("body.dt={long}")])
+            .unwrap_err()
+            .to_string();
+        assert!(err.len() < 1000, "{} bytes", err.len());
+        let name = "x".repeat(1_000_000);
+        let err = load(&MIN.replace("high-dynamic", &format!("{name}!")), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.len() < 1000, "{} bytes", err.len());
+    }
+
+    #[test]
+    fn non_utf8_is_located() {
+        let dir = std::env::temp_dir().join(format!("crl-config-utf8-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("bad.toml");
+        std::fs::write(&p, b"[experiment]\nname = \"ab\xffc\"\n").unwrap();
+        let err = Experiment::load(&p, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("bad.toml: line 2, column 11: not UTF-8 (byte 0xff)"),
+            "{err}"
+        );
+        let _ = std::fs::remove_dir_all(dir);
     }
 }
