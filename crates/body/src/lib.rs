@@ -13,6 +13,12 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 
 pub mod lanes;
+pub mod physics;
+
+pub use physics::{
+    Contact, DampedBody, DampedParams, Drive, ImpulseParams, Physics, Velocity, Walls,
+    resolve_bodies, step_body, step_damped,
+};
 
 /// The random number generator every stochastic part of the toolkit takes by injection.
 pub type SimRng = rand_pcg::Pcg64Mcg;

@@ -97,6 +97,45 @@ pub struct ArenaSection {
     pub reach_radius: f64,
     /// Tie radius. Default 1.5.
     pub tie_radius: f64,
+    /// The walls: `"none"` (the open plane, default) or the rectangle of their inner faces,
+    /// `{ x = [left, right], y = [bottom, top] }`.
+    pub walls: WallsSpec,
+}
+
+/// `arena.walls`: none, or the rectangle of the walls' inner faces.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum WallsSpec {
+    /// `"none"`: the open plane.
+    None(NoWalls),
+    /// `{ x = [left, right], y = [bottom, top] }`.
+    Rect {
+        /// Left and right walls' x.
+        x: [f64; 2],
+        /// Bottom and top walls' y.
+        y: [f64; 2],
+    },
+}
+
+/// The word `"none"` of [`WallsSpec::None`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoWalls {
+    /// No walls.
+    None,
+}
+
+impl WallsSpec {
+    /// The walls, if any.
+    pub fn walls(&self) -> Option<crl_body::Walls> {
+        match *self {
+            WallsSpec::None(_) => None,
+            WallsSpec::Rect { x, y } => Some(crl_body::Walls {
+                min: glam::DVec2::new(x[0], y[0]),
+                max: glam::DVec2::new(x[1], y[1]),
+            }),
+        }
+    }
 }
 
 impl Default for ArenaSection {
@@ -111,6 +150,7 @@ impl Default for ArenaSection {
             body_radius: 0.48,
             reach_radius: 0.675,
             tie_radius: 1.5,
+            walls: WallsSpec::None(NoWalls::None),
         }
     }
 }
@@ -125,6 +165,15 @@ pub struct BodySection {
     pub k_w: f64,
     /// Time step, seconds. Default 0.002 (ref-2017's 500 steps/s).
     pub dt: f64,
+    /// `settled` (default: the commands set the velocities) or `damped` (ref-2017's Box2D disc).
+    pub drive: DriveKind,
+    /// `push-apart` (default: half the overlap each) or `impulse` (restitution and friction;
+    /// needs the damped drive).
+    pub contact: ContactKind,
+    /// The damped drive's constants, all [ref-2017].
+    pub damped: DampedSection,
+    /// The impulse contact's constants, all [ref-2017].
+    pub impulse: ImpulseSection,
 }
 
 impl Default for BodySection {
@@ -133,6 +182,106 @@ impl Default for BodySection {
             k_v: 19.7,
             k_w: 20.0,
             dt: 0.002,
+            drive: DriveKind::Settled,
+            contact: ContactKind::PushApart,
+            damped: DampedSection::default(),
+            impulse: ImpulseSection::default(),
+        }
+    }
+}
+
+/// `body.drive`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DriveKind {
+    /// `v = k_v (m_l + m_r)`, `omega = k_w (m_r - m_l)` at once.
+    Settled,
+    /// Force and torque on a damped disc (`[body.damped]`).
+    Damped,
+}
+
+/// `body.contact`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactKind {
+    /// Half the overlap each, positions only.
+    PushApart,
+    /// An impulse on the velocities (`[body.impulse]`), then the push-apart.
+    Impulse,
+}
+
+/// `[body.damped]`: the damped drive, all [ref-2017] (`isma_epuck.py`, `Box2DWorld.py`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DampedSection {
+    /// Disc density (mass `density pi r^2`). Default 1.
+    pub density: f64,
+    /// `F = force_gain (m_l + m_r)` along the heading. Default 1000.
+    pub force_gain: f64,
+    /// `T = torque_gain (m_r - m_l)`. Default 50.
+    pub torque_gain: f64,
+    /// Linear damping, 1/s. Default 70.
+    pub linear_damping: f64,
+    /// Angular damping, 1/s. Default 30.
+    pub angular_damping: f64,
+}
+
+impl Default for DampedSection {
+    fn default() -> Self {
+        let p = crl_body::DampedParams::default();
+        Self {
+            density: p.density,
+            force_gain: p.force_gain,
+            torque_gain: p.torque_gain,
+            linear_damping: p.linear_damping,
+            angular_damping: p.angular_damping,
+        }
+    }
+}
+
+impl DampedSection {
+    /// The layer crate's constants.
+    pub fn params(&self) -> crl_body::DampedParams {
+        crl_body::DampedParams {
+            density: self.density,
+            force_gain: self.force_gain,
+            torque_gain: self.torque_gain,
+            linear_damping: self.linear_damping,
+            angular_damping: self.angular_damping,
+        }
+    }
+}
+
+/// `[body.impulse]`: the impulse contact, all [ref-2017].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpulseSection {
+    /// Coefficient of restitution, in [0, 1]. Default 0.
+    pub restitution: f64,
+    /// Friction coefficient between the bodies. Default 200.
+    pub friction: f64,
+    /// Friction coefficient between a body and a wall. Default sqrt(200 * 0.3).
+    pub wall_friction: f64,
+}
+
+impl Default for ImpulseSection {
+    fn default() -> Self {
+        let p = crl_body::ImpulseParams::default();
+        Self {
+            restitution: p.restitution,
+            friction: p.friction,
+            wall_friction: p.wall_friction,
+        }
+    }
+}
+
+impl ImpulseSection {
+    /// The layer crate's constants.
+    pub fn params(&self) -> crl_body::ImpulseParams {
+        crl_body::ImpulseParams {
+            restitution: self.restitution,
+            friction: self.friction,
+            wall_friction: self.wall_friction,
         }
     }
 }
@@ -519,6 +668,7 @@ impl Experiment {
         v.positive("body.k_v", self.body.k_v);
         v.non_negative("body.k_w", self.body.k_w);
         v.positive("body.dt", self.body.dt);
+        self.validate_physics(&mut v);
         let s = &self.sensors;
         v.positive("sensors.range", s.range);
         for (k, x) in [
@@ -620,6 +770,50 @@ impl Experiment {
         match v.err {
             Some(e) => Err(e),
             None => Ok(()),
+        }
+    }
+
+    /// The keys of the drive, contact and walls options.
+    fn validate_physics(&self, v: &mut Validator<'_>) {
+        let d = &self.body.damped;
+        v.positive("body.damped.density", d.density);
+        v.finite("body.damped.force_gain", d.force_gain);
+        v.finite("body.damped.torque_gain", d.torque_gain);
+        v.positive("body.damped.linear_damping", d.linear_damping);
+        v.positive("body.damped.angular_damping", d.angular_damping);
+        let i = &self.body.impulse;
+        v.range("body.impulse.restitution", i.restitution, 0.0, 1.0);
+        v.non_negative("body.impulse.friction", i.friction);
+        v.non_negative("body.impulse.wall_friction", i.wall_friction);
+        if self.body.contact == ContactKind::Impulse && self.body.drive != DriveKind::Damped {
+            v.fail(
+                "body.contact",
+                "\"impulse\"".into(),
+                "\"impulse\" needs body.drive = \"damped\" (the settled drive carries no velocity for an impulse to change); use \"push-apart\"",
+            );
+        }
+        let a = &self.arena;
+        if let WallsSpec::Rect { x, y } = a.walls {
+            let r = a.body_radius;
+            for (k, lo, hi) in [("arena.walls.x", x[0], x[1]), ("arena.walls.y", y[0], y[1])] {
+                if !(lo.is_finite() && hi.is_finite() && hi - lo >= 4.0 * r) {
+                    v.fail(
+                        k,
+                        format!("[{lo}, {hi}]"),
+                        "[low, high], finite, at least 4 body radii apart (two bodies side by side)",
+                    );
+                }
+            }
+            let walls = a.walls.walls().expect("a rectangle");
+            for (k, p) in [("arena.start_1", a.start_1), ("arena.start_2", a.start_2)] {
+                if !walls.contains(glam::DVec2::new(p[0], p[1]), r) {
+                    v.fail(
+                        k,
+                        format!("{p:?}"),
+                        "a start whose body lies inside arena.walls",
+                    );
+                }
+            }
         }
     }
 

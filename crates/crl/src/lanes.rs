@@ -214,7 +214,9 @@ impl<'w, 'm> Batch<'w, 'm> {
             self.next += 1;
             let (dyad, seed) = self.dyads[slot];
             let agents = (self.make)(dyad);
+            // Other drives, contacts and walls run one dyad at a time (docs/performance.md).
             let lane_ready = self.world.max_steps > 0
+                && self.world.physics.is_settled_open()
                 && match (braitenbergs(&agents), self.controllers) {
                     (Some(c), None) => {
                         self.controllers = Some(c);

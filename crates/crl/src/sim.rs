@@ -8,14 +8,17 @@
 //! code (`DyadRun`), for the same records.
 
 use crl_adaptive::{Action, Learner, NoLearner, State, Transition};
-use crl_body::{DriveParams, Pose, Reads, SensorParams, resolve_contact, sense, step_drive};
+use crl_body::{
+    Contact, DampedBody, Drive, DriveParams, Physics, Pose, Reads, SensorParams, Velocity,
+    WheelCommand, resolve_bodies, resolve_contact, sense, step_body, step_drive,
+};
 use crl_game::{Arena, Layout, Location, Payoffs, Resolution, TimeoutPolicy, judge};
 use crl_inhibitor::{Inhibitor, PaperBridge};
 use crl_reactive::{Braitenberg, Controller, ForwardOnly, Inhibition, ReactiveController};
 use glam::DVec2;
 use rand::Rng;
 
-use crate::config::{ConditionSection, Experiment, Model};
+use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment, Model};
 use crate::registry::{LearnerContext, Registry};
 use crate::seed::{self, SimRng, Stream};
 
@@ -30,6 +33,8 @@ pub struct World {
     pub contact_distance: f64,
     /// Drive gains.
     pub drive: DriveParams,
+    /// The drive, contact and walls options (`body.drive`, `body.contact`, `arena.walls`).
+    pub physics: Physics,
     /// Sensor geometry and noise.
     pub sensors: SensorParams,
     /// Time step, s.
@@ -50,6 +55,24 @@ impl World {
         let a = &exp.arena;
         let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
         let s = &exp.sensors;
+        let drive = DriveParams {
+            k_v: exp.body.k_v,
+            k_w: exp.body.k_w,
+        };
+        let physics = Physics {
+            drive: match exp.body.drive {
+                DriveKind::Settled => Drive::Settled(drive),
+                DriveKind::Damped => {
+                    Drive::Damped(DampedBody::new(exp.body.damped.params(), a.body_radius))
+                }
+            },
+            contact: match exp.body.contact {
+                ContactKind::PushApart => Contact::PushApart,
+                ContactKind::Impulse => Contact::Impulse(exp.body.impulse.params()),
+            },
+            walls: a.walls.walls(),
+            radius: a.body_radius,
+        };
         Self {
             arena: Arena {
                 top: v(a.top),
@@ -62,10 +85,8 @@ impl World {
                 Pose::new(v(a.start_2), a.heading_2_deg.to_radians()),
             ],
             contact_distance: 2.0 * a.body_radius,
-            drive: DriveParams {
-                k_v: exp.body.k_v,
-                k_w: exp.body.k_w,
-            },
+            drive,
+            physics,
             sensors: SensorParams {
                 range: s.range,
                 agent_angle: s.agent_angle_deg.to_radians(),
@@ -300,22 +321,11 @@ impl Steps<'_> {
         obs: &mut O,
     ) -> (Resolution, u32) {
         let (world, layout) = (self.world, self.layout);
+        if !world.physics.is_settled_open() {
+            return self.run_physics(controllers, poses, noise_rng, obs);
+        }
         for step in 1..=world.max_steps {
-            let mut cmds = [Default::default(); 2];
-            for i in 0..2 {
-                let percept = if self.reads[i].any() {
-                    sense(
-                        &poses[i],
-                        [layout.high, layout.low, poses[1 - i].position],
-                        self.reads[i],
-                        &world.sensors,
-                        noise_rng,
-                    )
-                } else {
-                    Default::default()
-                };
-                cmds[i] = controllers[i].wheels(&percept, self.inhibition[i]);
-            }
+            let cmds = self.commands(controllers, &poses, noise_rng);
             for i in 0..2 {
                 step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
             }
@@ -328,6 +338,70 @@ impl Steps<'_> {
                 &world.arena,
                 &world.payoffs,
             ) {
+                return (r, step);
+            }
+        }
+        (Resolution::tie(true), world.max_steps)
+    }
+
+    /// Both bodies sense the state at the start of the step (noise for player 1, then player 2)
+    /// and their controllers give the wheel commands.
+    #[inline(always)]
+    fn commands<C: ReactiveController>(
+        &self,
+        controllers: [&C; 2],
+        poses: &[Pose; 2],
+        noise_rng: &mut SimRng,
+    ) -> [WheelCommand; 2] {
+        let layout = self.layout;
+        let mut cmds = [WheelCommand::default(); 2];
+        for i in 0..2 {
+            let percept = if self.reads[i].any() {
+                sense(
+                    &poses[i],
+                    [layout.high, layout.low, poses[1 - i].position],
+                    self.reads[i],
+                    &self.world.sensors,
+                    noise_rng,
+                )
+            } else {
+                Default::default()
+            };
+            cmds[i] = controllers[i].wheels(&percept, self.inhibition[i]);
+        }
+        cmds
+    }
+
+    /// [`Steps::run`] for any drive, contact and walls (`World::physics`): the same steps, with
+    /// each body's velocity carried from step to step (both at rest at the launch, as ref-2017's
+    /// `restart` stops both bodies before a round) and the contacts resolved by
+    /// [`resolve_bodies`].
+    fn run_physics<C: ReactiveController, O: StepObserver>(
+        &self,
+        controllers: [&C; 2],
+        mut poses: [Pose; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let (world, layout) = (self.world, self.layout);
+        let mut vel = [Velocity::default(); 2];
+        for step in 1..=world.max_steps {
+            let cmds = self.commands(controllers, &poses, noise_rng);
+            for i in 0..2 {
+                step_body(
+                    &mut poses[i],
+                    &mut vel[i],
+                    cmds[i],
+                    &world.physics.drive,
+                    world.dt,
+                );
+            }
+            let mut pos = [poses[0].position, poses[1].position];
+            resolve_bodies(&mut pos, &mut vel, &world.physics);
+            poses[0].position = pos[0];
+            poses[1].position = pos[1];
+            obs.step(step, &poses);
+            if let Some(r) = judge(pos, layout, &world.arena, &world.payoffs) {
                 return (r, step);
             }
         }
