@@ -104,7 +104,10 @@ pub struct ArenaSection {
 
 /// `arena.walls`: none, or the rectangle of the walls' inner faces.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "\"none\" or the walls' inner faces, { x = [left, right], y = [bottom, top] }"
+)]
 pub enum WallsSpec {
     /// `"none"`: the open plane.
     None(NoWalls),
@@ -963,7 +966,7 @@ pub fn apply_override(
             }
         };
     }
-    if node.is_table() {
+    if node.is_table() && !TABLE_VALUED.contains(&key.trim()) {
         return Err(bad(format!("`{key}` is a section, not a value")));
     }
     // Keep floats floats: `body.dt=1` means 1.0.
@@ -990,6 +993,10 @@ pub fn apply_override(
         _ => Err(bad(format!("`{key}` cannot be set"))),
     }
 }
+
+/// Keys whose value may itself be a table (`arena.walls = { x = [..], y = [..] }` or `"none"`):
+/// `--set` may replace the whole table.
+const TABLE_VALUED: &[&str] = &["arena.walls"];
 
 fn parse_value(raw: &str) -> toml::Value {
     let doc = format!("v = {raw}");
@@ -1090,6 +1097,81 @@ dyads = 50
         // A --set value has no line.
         let err = load(MIN, &["body.dt=-1"]).unwrap_err().to_string();
         assert!(err.starts_with("test.toml: `body.dt`"), "{err}");
+    }
+
+    #[test]
+    fn physics_options_parse_and_default_to_todays_model() {
+        let e = load(MIN, &[]).unwrap();
+        assert_eq!(e.body.drive, DriveKind::Settled);
+        assert_eq!(e.body.contact, ContactKind::PushApart);
+        assert_eq!(e.arena.walls.walls(), None);
+        let text = format!(
+            "[arena]\nwalls = {{ x = [-5.6, 5.6], y = [-1.35, 6.85] }}\n[body]\ndrive = \"damped\"\ncontact = \"impulse\"\n[body.impulse]\nrestitution = 0.5\n{MIN}"
+        );
+        let e = load(&text, &[]).unwrap();
+        assert_eq!(e.body.drive, DriveKind::Damped);
+        assert_eq!(e.body.contact, ContactKind::Impulse);
+        assert_eq!(e.body.impulse.restitution, 0.5);
+        assert_eq!(e.body.impulse.friction, 200.0);
+        let w = e.arena.walls.walls().unwrap();
+        assert_eq!(
+            (w.min.x, w.min.y, w.max.x, w.max.y),
+            (-5.6, -1.35, 5.6, 6.85)
+        );
+        // The same by --set, and back to none.
+        let e = load(
+            MIN,
+            &[
+                "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }",
+                "body.drive=damped",
+                "body.damped.linear_damping=35",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.arena.walls.walls(), Some(w));
+        assert_eq!(e.body.damped.linear_damping, 35.0);
+        let e = load(&text, &["arena.walls=none"]).unwrap();
+        assert_eq!(e.arena.walls.walls(), None);
+        // The resolved file reads back the same.
+        let e = load(&text, &[]).unwrap();
+        let again = load(&e.to_toml(), &[]).unwrap();
+        assert_eq!(again.arena, e.arena);
+        assert_eq!(again.body, e.body);
+    }
+
+    #[test]
+    fn physics_options_are_validated_with_their_keys() {
+        // The impulse needs velocities: refused with the settled drive, located.
+        let text = format!("[body]\ncontact = \"impulse\"\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.starts_with("test.toml:2:1: `body.contact`") && err.contains("damped"),
+            "{err}"
+        );
+        let cases = [
+            ("body.damped.linear_damping=0", "body.damped.linear_damping"),
+            ("body.damped.density=-1", "body.damped.density"),
+            ("body.impulse.restitution=1.5", "body.impulse.restitution"),
+            ("body.impulse.friction=-1", "body.impulse.friction"),
+            // Narrower than two bodies side by side.
+            (
+                "arena.walls={ x = [-0.9, 0.9], y = [-2, 8] }",
+                "arena.walls.x",
+            ),
+            ("arena.walls={ x = [-6, 6], y = [3, 1] }", "arena.walls.y"),
+            // A start outside the walls (player 1 starts at x = -4).
+            ("arena.walls={ x = [-3, 3], y = [-2, 8] }", "arena.start_1"),
+        ];
+        for (set, key) in cases {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(&format!("`{key}`")), "{set}: {err}");
+        }
+        let err = load(MIN, &["body.drive=fast"]).unwrap_err().to_string();
+        assert!(err.contains("drive") || err.contains("fast"), "{err}");
+        let err = load(&format!("[arena]\nwalls = \"all\"\n{MIN}"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("test.toml") && err.contains("line 2"), "{err}");
     }
 
     #[test]

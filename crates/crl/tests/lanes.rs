@@ -110,3 +110,35 @@ fn a_chunk_mixing_controllers_keeps_every_record() {
         assert_eq!(*rec, simulate_dyad(&world, make(d), 10, d, seed, &mut ()));
     }
 }
+
+#[test]
+fn the_physics_options_take_the_one_dyad_loop_with_the_same_records() {
+    // The damped drive, the walls and the impulse contact are not in the lane loop: a chunk of
+    // such dyads runs one at a time inside `simulate_dyads` (every build), for the same records.
+    let walls = "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }";
+    for set in [
+        &["body.drive=damped"][..],
+        &[walls][..],
+        &["body.drive=damped", walls][..],
+        &["body.drive=damped", "body.contact=impulse"][..],
+        &[
+            "body.drive=damped",
+            "body.contact=impulse",
+            "body.impulse.restitution=0.8",
+            walls,
+        ][..],
+    ] {
+        let exp = load("paper.toml", set);
+        for c in &exp.conditions {
+            assert!(!World::new(&exp, c).physics.is_settled_open(), "{set:?}");
+        }
+        same_records(&exp, LANES as u32 + 1, 8);
+    }
+    // The defaults are the lane loop's model.
+    let exp = load("paper.toml", &[]);
+    assert!(
+        World::new(&exp, &exp.conditions[1])
+            .physics
+            .is_settled_open()
+    );
+}

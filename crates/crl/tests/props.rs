@@ -31,6 +31,40 @@ impl StepObserver for Guard {
     }
 }
 
+/// The bodies of every step: apart, inside the walls (if any), finite.
+struct WallGuard {
+    min_distance: f64,
+    walls: Option<crl_body::Walls>,
+    steps: usize,
+    violations: usize,
+}
+
+impl StepObserver for WallGuard {
+    fn step(&mut self, _: u32, p: &[Pose; 2]) {
+        self.steps += 1;
+        let r = self.min_distance / 2.0;
+        let inside = |q: &Pose| {
+            self.walls.is_none_or(|w| {
+                let eps = glam::DVec2::splat(1e-9);
+                let grown = crl_body::Walls {
+                    min: w.min - eps,
+                    max: w.max + eps,
+                };
+                grown.contains(q.position, r)
+            })
+        };
+        let ok = p.iter().all(|q| {
+            q.position.is_finite()
+                && q.heading.is_finite()
+                && (q.heading.length() - 1.0).abs() < 1e-9
+                && inside(q)
+        });
+        if !ok || p[0].position.distance(p[1].position) < self.min_distance - 1e-9 {
+            self.violations += 1;
+        }
+    }
+}
+
 const BASE: &str =
     "[[condition]]\nname='c'\nmodel='crl'\npayoff={high=4,low=1}\nrounds=1\ndyads=1\n";
 
@@ -59,6 +93,64 @@ proptest! {
         let mut n = SimRng::seed_from_u64(seed ^ 1);
         let mut guard = Guard { min_distance: world.contact_distance, violations: 0 };
         let (res, _) = play_round(&world, &agents, &layout, [Action::ALL[a], Action::ALL[b]], &mut g, &mut n, &mut guard);
+        prop_assert_eq!(guard.violations, 0);
+        prop_assert!(res.payoffs.iter().all(|p| p.is_finite()));
+    }
+
+    #[test]
+    fn bodies_never_interpenetrate_nor_leave_the_walls_under_every_option(
+        fx1 in 0.0f64..1.0, fy1 in 0.0f64..1.0, h1 in 0.0f64..360.0,
+        fx2 in 0.0f64..1.0, fy2 in 0.0f64..1.0, h2 in 0.0f64..360.0,
+        high in 1.0f64..32.0, seed in any::<u64>(), a in 0usize..3, b in 0usize..3, top in any::<bool>(),
+        physics in prop::sample::select(vec![
+            ("settled", "push-apart", true),
+            ("damped", "push-apart", false),
+            ("damped", "push-apart", true),
+            ("damped", "impulse", false),
+            ("damped", "impulse", true),
+        ]),
+        restitution in 0.0f64..=1.0,
+        // A box from two bodies wide (tight: many wall and corner contacts) to the ref-2017 size.
+        half_w in 1.0f64..5.6, half_h in 1.0f64..4.1,
+    ) {
+        let (drive, contact, walls) = physics;
+        let mut o = vec![
+            format!("body.drive={drive}"),
+            format!("body.contact={contact}"),
+            format!("body.impulse.restitution={restitution}"),
+        ];
+        let (cx, cy) = (0.0, 2.75);
+        let mut exp = Experiment::from_str_at(BASE, Path::new("p.toml"), &o).unwrap();
+        if walls {
+            exp.arena.walls = crl::config::WallsSpec::Rect {
+                x: [cx - half_w, cx + half_w],
+                y: [cy - half_h, cy + half_h],
+            };
+        }
+        // Starts anywhere inside the walls (or the same box on the open plane), apart.
+        let r = exp.arena.body_radius;
+        let at = |f: f64, c: f64, half: f64| c - half + r + f * (2.0 * (half - r));
+        let (x1, y1) = (at(fx1, cx, half_w), at(fy1, cy, half_h));
+        let (mut x2, mut y2) = (at(fx2, cx, half_w), at(fy2, cy, half_h));
+        if ((x2 - x1).powi(2) + (y2 - y1).powi(2)).sqrt() < 2.0 * r {
+            // Side by side along x, as far apart as the box allows.
+            (x2, y2) = (if x1 < cx { x1 + 2.0 * r } else { x1 - 2.0 * r }, y1);
+        }
+        exp.arena.start_1 = [x1, y1];
+        exp.arena.heading_1_deg = h1;
+        exp.arena.start_2 = [x2, y2];
+        exp.arena.heading_2_deg = h2;
+        exp.conditions[0].payoff.high = high;
+        exp.validate(Path::new("p.toml")).unwrap();
+        let c = exp.conditions[0].clone();
+        let world = World::new(&exp, &c);
+        let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
+        let layout = Layout::new(&world.arena, if top { Location::Top } else { Location::Bottom });
+        let mut g = SimRng::seed_from_u64(seed);
+        let mut n = SimRng::seed_from_u64(seed ^ 1);
+        let mut guard = WallGuard { min_distance: world.contact_distance, walls: world.physics.walls, steps: 0, violations: 0 };
+        let (res, steps) = play_round(&world, &agents, &layout, [Action::ALL[a], Action::ALL[b]], &mut g, &mut n, &mut guard);
+        prop_assert_eq!(guard.steps, steps as usize);
         prop_assert_eq!(guard.violations, 0);
         prop_assert!(res.payoffs.iter().all(|p| p.is_finite()));
     }
