@@ -305,3 +305,95 @@ fn halving_dt_leaves_the_dynamic_metrics_within_their_standard_errors() {
         }
     }
 }
+
+#[test]
+fn walls_that_are_never_reached_change_nothing() {
+    // With walls far away, the general step (velocities, `resolve_bodies`) takes the same
+    // floating-point operations as today's loop: every trajectory, bit for bit.
+    let exp = paper();
+    let far = Experiment::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+        &["arena.walls={ x = [-10000, 10000], y = [-10000, 10000] }".into()],
+    )
+    .unwrap();
+    let reg = Registry::builtin();
+    for name in ["high-dynamic", "low-dynamic", "high-ballistic"] {
+        let (c, cf) = (cond(&exp, name), cond(&far, name));
+        let (world, world_far) = (World::new(&exp, &c), World::new(&far, &cf));
+        assert!(!world_far.physics.is_settled_open());
+        for d in 0..4 {
+            let seed = crl::seed::dyad_seed(1, name, d);
+            let (mut a, mut b) = (Steps::default(), Steps::default());
+            let ra = simulate_dyad(
+                &world,
+                build_agents(&exp, &c, &reg).unwrap(),
+                20,
+                0,
+                seed,
+                &mut a,
+            );
+            let rb = simulate_dyad(
+                &world_far,
+                build_agents(&far, &cf, &reg).unwrap(),
+                20,
+                0,
+                seed,
+                &mut b,
+            );
+            assert_eq!(ra, rb, "{name} dyad {d}");
+            assert_eq!(a.0, b.0, "{name} dyad {d}");
+        }
+    }
+}
+
+/// Every pose of every step.
+#[derive(Default)]
+struct Steps(Vec<[Pose; 2]>);
+
+impl StepObserver for Steps {
+    fn step(&mut self, _: u32, poses: &[Pose; 2]) {
+        self.0.push(*poses);
+    }
+}
+
+#[test]
+fn with_ref_2017_physics_a_round_still_ends_at_a_spot_and_no_body_crosses_the_walls() {
+    // Damped drive, impulse contact, ref-2017's walls: the reactive layer still steers a body onto
+    // a spot before the timeout, and no pose of the round lies beyond a wall.
+    let exp = Experiment::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+        &[
+            "body.drive=damped".into(),
+            "body.contact=impulse".into(),
+            "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }".into(),
+        ],
+    )
+    .unwrap();
+    let c = cond(&exp, "high-dynamic");
+    let world = World::new(&exp, &c);
+    let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
+    let layout = Layout::new(&world.arena, Location::Top);
+    let mut g = SimRng::seed_from_u64(3);
+    let mut n = SimRng::seed_from_u64(4);
+    let mut steps = Steps::default();
+    let (res, _) = play_round(
+        &world,
+        &agents,
+        &layout,
+        [Action::GoHigh, Action::GoHigh],
+        &mut g,
+        &mut n,
+        &mut steps,
+    );
+    assert!(!res.timeout, "{res:?}");
+    let walls = world.physics.walls.unwrap();
+    let r = exp.arena.body_radius;
+    for p in steps.0.iter().flatten() {
+        let eps = DVec2::splat(1e-9);
+        let grown = crl_body::Walls {
+            min: walls.min - eps,
+            max: walls.max + eps,
+        };
+        assert!(grown.contains(p.position, r), "{p:?}");
+    }
+}
