@@ -13,6 +13,7 @@
 
 use glam::DVec2;
 
+use crate::physics::{DampedBody, Velocity, damped_velocity, step_damped, turned};
 use crate::{
     DriveParams, Percept, Pose, SensorPair, SensorParams, WheelCommand, in_range_reading,
     separated, sin_cos_series, step_drive, turn_and_move,
@@ -217,6 +218,83 @@ pub fn drive_lanes<const W: usize>(
     }
 }
 
+/// `W` velocities of the damped drive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityLanes<const W: usize> {
+    /// Linear velocities.
+    pub linear: PointLanes<W>,
+    /// Angular velocities.
+    pub angular: [f64; W],
+}
+
+impl<const W: usize> Default for VelocityLanes<W> {
+    fn default() -> Self {
+        Self {
+            linear: PointLanes::default(),
+            angular: [0.0; W],
+        }
+    }
+}
+
+impl<const W: usize> VelocityLanes<W> {
+    /// The velocity of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Velocity {
+        Velocity {
+            linear: self.linear.get(l),
+            angular: self.angular[l],
+        }
+    }
+    /// Set the velocity of lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, v: Velocity) {
+        self.linear.set(l, v.linear);
+        self.angular[l] = v.angular;
+    }
+}
+
+/// [`step_damped`] for every lane.
+#[inline(always)]
+pub fn damped_lanes<const W: usize>(
+    poses: &mut PoseLanes<W>,
+    vel: &mut VelocityLanes<W>,
+    cmd: &WheelLanes<W>,
+    body: &DampedBody,
+    dt: f64,
+) {
+    let command = |l: usize| WheelCommand {
+        left: cmd.left[l],
+        right: cmd.right[l],
+    };
+    let mut next = VelocityLanes::<W>::default();
+    // A turn of a quarter radian or more in a step takes libm's sin_cos: lane by lane.
+    let mut fast_turn = false;
+    for l in 0..W {
+        let v = damped_velocity(vel.get(l), poses.heading.get(l), command(l), body, dt);
+        fast_turn |= (v.angular * dt).abs() >= 0.25;
+        next.set(l, v);
+    }
+    if fast_turn {
+        for l in 0..W {
+            let (mut pose, mut v) = (poses.get(l), vel.get(l));
+            step_damped(&mut pose, &mut v, command(l), body, dt);
+            poses.set(l, pose);
+            vel.set(l, v);
+        }
+        return;
+    }
+    *vel = next;
+    for l in 0..W {
+        let v = vel.get(l);
+        let pose = poses.get(l);
+        poses.position.set(l, pose.position + v.linear * dt);
+        let h = turned(pose.heading, sin_cos_series(v.angular * dt));
+        let still = v.angular == 0.0;
+        poses.heading.x[l] = if still { pose.heading.x } else { h.x };
+        poses.heading.y[l] = if still { pose.heading.y } else { h.y };
+    }
+}
+
 /// [`crate::resolve_contact`] for every lane, between the bodies of lane `l` in `a` and in `b`.
 #[inline(always)]
 pub fn contact_lanes<const W: usize>(
@@ -303,6 +381,60 @@ mod tests {
                     if read {
                         assert_eq!(g.to_bits(), w.to_bits(), "lane {l}");
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn each_lane_drives_the_damped_body_as_one_body_does() {
+        let mut rng = SimRng::seed_from_u64(8);
+        let body = DampedBody::new(crate::DampedParams::default(), 0.48);
+        for round in 0..300 {
+            let start = random_poses(&mut rng);
+            let mut vel = VelocityLanes::<W>::default();
+            let mut cmd = WheelLanes::<W>::default();
+            for l in 0..W {
+                let v = Velocity {
+                    linear: DVec2::new(
+                        rng.random_range(-12.0..12.0),
+                        rng.random_range(-12.0..12.0),
+                    ),
+                    // Lane 2 at rest; now and then a turn too fast for the series (lane 1).
+                    angular: match (l, round % 5) {
+                        (2, _) => 0.0,
+                        (1, 0) => 200.0,
+                        _ => rng.random_range(-20.0..20.0),
+                    },
+                };
+                vel.set(l, v);
+                cmd.left[l] = rng.random_range(-0.5..1.0);
+                cmd.right[l] = if l == 2 {
+                    cmd.left[l]
+                } else {
+                    rng.random_range(-0.5..1.0)
+                };
+            }
+            let (mut poses, mut v) = (start, vel);
+            damped_lanes(&mut poses, &mut v, &cmd, &body, 0.002);
+            for l in 0..W {
+                let (mut one, mut ov) = (start.get(l), vel.get(l));
+                let c = WheelCommand {
+                    left: cmd.left[l],
+                    right: cmd.right[l],
+                };
+                step_damped(&mut one, &mut ov, c, &body, 0.002);
+                let (got, gv) = (poses.get(l), v.get(l));
+                for (g, w) in [
+                    (got.position.x, one.position.x),
+                    (got.position.y, one.position.y),
+                    (got.heading.x, one.heading.x),
+                    (got.heading.y, one.heading.y),
+                    (gv.linear.x, ov.linear.x),
+                    (gv.linear.y, ov.linear.y),
+                    (gv.angular, ov.angular),
+                ] {
+                    assert_eq!(g.to_bits(), w.to_bits(), "lane {l}");
                 }
             }
         }

@@ -106,18 +106,37 @@ pub fn step_damped(
     body: &DampedBody,
     dt: f64,
 ) {
+    *vel = damped_velocity(*vel, pose.heading, cmd, body, dt);
+    pose.position += vel.linear * dt;
+    if vel.angular != 0.0 {
+        pose.heading = turned(pose.heading, small_sin_cos(vel.angular * dt));
+    }
+}
+
+/// The velocity update of [`step_damped`] (shared with the lane version).
+#[inline(always)]
+pub(crate) fn damped_velocity(
+    vel: Velocity,
+    heading: DVec2,
+    cmd: WheelCommand,
+    body: &DampedBody,
+    dt: f64,
+) -> Velocity {
     let p = &body.params;
     let force = p.force_gain * (cmd.left + cmd.right);
     let torque = p.torque_gain * (cmd.right - cmd.left);
-    vel.linear =
-        (vel.linear + pose.heading * (dt * force / body.mass)) / (1.0 + dt * p.linear_damping);
-    vel.angular = (vel.angular + dt * torque / body.inertia) / (1.0 + dt * p.angular_damping);
-    pose.position += vel.linear * dt;
-    if vel.angular != 0.0 {
-        let (s, c) = small_sin_cos(vel.angular * dt);
-        let h = DVec2::new(c, s).rotate(pose.heading);
-        pose.heading = h * (1.5 - 0.5 * h.length_squared());
+    Velocity {
+        linear: (vel.linear + heading * (dt * force / body.mass)) / (1.0 + dt * p.linear_damping),
+        angular: (vel.angular + dt * torque / body.inertia) / (1.0 + dt * p.angular_damping),
     }
+}
+
+/// `heading` rotated by the angle whose `(sin, cos)` is given, renormalised as in
+/// [`crate::step_drive`].
+#[inline(always)]
+pub(crate) fn turned(heading: DVec2, (s, c): (f64, f64)) -> DVec2 {
+    let h = DVec2::new(c, s).rotate(heading);
+    h * (1.5 - 0.5 * h.length_squared())
 }
 
 /// A step of either drive. The settled drive leaves `vel` alone.
@@ -201,12 +220,14 @@ pub struct Physics {
 }
 
 impl Physics {
-    /// Whether this is the model of the side-by-side lane loop: settled drive, push-apart, no
-    /// walls (the defaults).
+    /// Whether this is today's model: settled drive, push-apart, no walls (the defaults).
     pub fn is_settled_open(&self) -> bool {
-        matches!(self.drive, Drive::Settled(_))
-            && self.contact == Contact::PushApart
-            && self.walls.is_none()
+        matches!(self.drive, Drive::Settled(_)) && self.has_lanes()
+    }
+
+    /// Whether the side-by-side lane loop has this model: either drive, push-apart, no walls.
+    pub fn has_lanes(&self) -> bool {
+        self.contact == Contact::PushApart && self.walls.is_none()
     }
 }
 

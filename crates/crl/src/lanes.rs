@@ -15,9 +15,10 @@
 //! operations, so the same bits, on wider registers.
 
 use crl_body::lanes::{
-    PerceptLanes, PointLanes, PoseLanes, WheelLanes, contact_lanes, drive_lanes, sense_lanes,
+    PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
+    drive_lanes, sense_lanes,
 };
-use crl_body::noise_terms;
+use crl_body::{Drive, Velocity, noise_terms};
 use crl_game::{Resolution, judge};
 use crl_reactive::lanes::InhibitionLanes;
 use crl_reactive::{Braitenberg, Controller};
@@ -178,6 +179,8 @@ struct Batch<'w, 'm> {
     controllers: Option<[Braitenberg; 2]>,
     lanes: [Option<Lane<'w>>; LANES],
     poses: [PoseLanes<LANES>; 2],
+    /// The damped drive's velocities (unused by the settled drive).
+    vel: [VelocityLanes<LANES>; 2],
     high: PointLanes<LANES>,
     low: PointLanes<LANES>,
     inhibition: [InhibitionLanes<LANES>; 2],
@@ -200,6 +203,7 @@ impl<'w, 'm> Batch<'w, 'm> {
             controllers: None,
             lanes: std::array::from_fn(|_| None),
             poses: Default::default(),
+            vel: Default::default(),
             high: Default::default(),
             low: Default::default(),
             inhibition: Default::default(),
@@ -214,9 +218,9 @@ impl<'w, 'm> Batch<'w, 'm> {
             self.next += 1;
             let (dyad, seed) = self.dyads[slot];
             let agents = (self.make)(dyad);
-            // Other drives, contacts and walls run one dyad at a time (docs/performance.md).
+            // Walls and the impulse contact run one dyad at a time (docs/performance.md).
             let lane_ready = self.world.max_steps > 0
-                && self.world.physics.is_settled_open()
+                && self.world.physics.has_lanes()
                 && match (braitenbergs(&agents), self.controllers) {
                     (Some(c), None) => {
                         self.controllers = Some(c);
@@ -258,6 +262,8 @@ impl<'w, 'm> Batch<'w, 'm> {
     fn launch(&mut self, l: usize, play: &Play) {
         for i in 0..2 {
             self.poses[i].set(l, play.poses[i]);
+            // At rest at every launch (ref-2017's `restart`), as in the one-dyad loop.
+            self.vel[i].set(l, Velocity::default());
             self.inhibition[i].set(l, play.inhibition[i]);
         }
         self.high.set(l, play.layout.high);
@@ -297,8 +303,18 @@ impl<'w, 'm> Batch<'w, 'm> {
             }
             c0.wheels_lanes(&percepts[0], &self.inhibition[0], &mut wheels[0]);
             c1.wheels_lanes(&percepts[1], &self.inhibition[1], &mut wheels[1]);
-            for (poses, cmd) in self.poses.iter_mut().zip(&wheels) {
-                drive_lanes(poses, cmd, &world.drive, world.dt);
+            match &world.physics.drive {
+                Drive::Settled(_) => {
+                    for (poses, cmd) in self.poses.iter_mut().zip(&wheels) {
+                        drive_lanes(poses, cmd, &world.drive, world.dt);
+                    }
+                }
+                Drive::Damped(body) => {
+                    for ((poses, vel), cmd) in self.poses.iter_mut().zip(&mut self.vel).zip(&wheels)
+                    {
+                        damped_lanes(poses, vel, cmd, body, world.dt);
+                    }
+                }
             }
             let [a, b] = &mut self.poses;
             contact_lanes(&mut a.position, &mut b.position, world.contact_distance);

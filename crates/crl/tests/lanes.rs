@@ -112,12 +112,43 @@ fn a_chunk_mixing_controllers_keeps_every_record() {
 }
 
 #[test]
-fn the_physics_options_take_the_one_dyad_loop_with_the_same_records() {
-    // The damped drive, the walls and the impulse contact are not in the lane loop: a chunk of
-    // such dyads runs one at a time inside `simulate_dyads` (every build), for the same records.
+fn the_damped_drive_side_by_side_equals_one_by_one() {
+    // The damped drive (with push-apart on the open plane) has a lane version: each dyad's
+    // record is bit for bit the one-dyad loop's, in every build; with short rounds and replays
+    // too, and with a coarse step whose fast turns take libm's sin_cos.
+    let exp = load("paper.toml", &["body.drive=damped"]);
+    for c in &exp.conditions {
+        let p = World::new(&exp, c).physics;
+        assert!(p.has_lanes() && !p.is_settled_open());
+    }
+    same_records(&exp, 2 * LANES as u32 + 3, 20);
+    let exp = load(
+        "paper.toml",
+        &[
+            "body.drive=damped",
+            "rounds.timeout_s=0.3",
+            "rounds.timeout_policy=replay",
+            "rounds.max_replays=2",
+        ],
+    );
+    same_records(&exp, LANES as u32 + 2, 12);
+    let exp = load(
+        "paper.toml",
+        &[
+            "body.drive=damped",
+            "body.dt=0.05",
+            "reactive.preset=paper-linear",
+        ],
+    );
+    same_records(&exp, LANES as u32, 12);
+}
+
+#[test]
+fn walls_and_the_impulse_take_the_one_dyad_loop_with_the_same_records() {
+    // Walls and the impulse contact are not in the lane loop: a chunk of such dyads runs one at a
+    // time inside `simulate_dyads` (every build), for the same records.
     let walls = "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }";
     for set in [
-        &["body.drive=damped"][..],
         &[walls][..],
         &["body.drive=damped", walls][..],
         &["body.drive=damped", "body.contact=impulse"][..],
@@ -130,7 +161,7 @@ fn the_physics_options_take_the_one_dyad_loop_with_the_same_records() {
     ] {
         let exp = load("paper.toml", set);
         for c in &exp.conditions {
-            assert!(!World::new(&exp, c).physics.is_settled_open(), "{set:?}");
+            assert!(!World::new(&exp, c).physics.has_lanes(), "{set:?}");
         }
         same_records(&exp, LANES as u32 + 1, 8);
     }
