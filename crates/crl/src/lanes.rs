@@ -1,6 +1,7 @@
 //! Many dyads side by side: the step loop of [`crate::sim`] run for [`LANES`] dyads at once, one
 //! per SIMD lane, for conditions whose two agents both have the Braitenberg reactive layer (every
-//! dynamic condition and reactive-only).
+//! dynamic condition and reactive-only), with either drive, the push-apart contact and no walls
+//! (`Physics::has_lanes`; walls and the impulse contact run one dyad at a time).
 //!
 //! Each lane holds one dyad with its own random streams; when a lane's play ends, that dyad's
 //! round is judged, learnt from and recorded exactly as [`simulate_dyad`] does it, its next play

@@ -114,7 +114,7 @@ proptest! {
         half_w in 1.0f64..5.6, half_h in 1.0f64..4.1,
     ) {
         let (drive, contact, walls) = physics;
-        let mut o = vec![
+        let o = vec![
             format!("body.drive={drive}"),
             format!("body.contact={contact}"),
             format!("body.impulse.restitution={restitution}"),
