@@ -808,6 +808,11 @@ impl Experiment {
                 }
             }
             let walls = a.walls.walls().expect("a rectangle");
+            for (k, p) in [("arena.top", a.top), ("arena.bottom", a.bottom)] {
+                if !walls.contains(glam::DVec2::new(p[0], p[1]), 0.0) {
+                    v.fail(k, format!("{p:?}"), "a spot inside arena.walls");
+                }
+            }
             for (k, p) in [("arena.start_1", a.start_1), ("arena.start_2", a.start_2)] {
                 if !walls.contains(glam::DVec2::new(p[0], p[1]), r) {
                     v.fail(
@@ -1161,6 +1166,8 @@ dyads = 50
             ("arena.walls={ x = [-6, 6], y = [3, 1] }", "arena.walls.y"),
             // A start outside the walls (player 1 starts at x = -4).
             ("arena.walls={ x = [-3, 3], y = [-2, 8] }", "arena.start_1"),
+            // A spot outside the walls (the top spot is at y = 5.2).
+            ("arena.walls={ x = [-6, 6], y = [-2, 5] }", "arena.top"),
         ];
         for (set, key) in cases {
             let err = load(MIN, &[set]).unwrap_err().to_string();

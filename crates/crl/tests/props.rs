@@ -130,12 +130,16 @@ proptest! {
         // Starts anywhere inside the walls (or the same box on the open plane), apart.
         let r = exp.arena.body_radius;
         let at = |f: f64, c: f64, half: f64| c - half + r + f * (2.0 * (half - r));
-        let (x1, y1) = (at(fx1, cx, half_w), at(fy1, cy, half_h));
+        let (mut x1, y1) = (at(fx1, cx, half_w), at(fy1, cy, half_h));
         let (mut x2, mut y2) = (at(fx2, cx, half_w), at(fy2, cy, half_h));
         if ((x2 - x1).powi(2) + (y2 - y1).powi(2)).sqrt() < 2.0 * r {
-            // Side by side along x, as far apart as the box allows.
-            (x2, y2) = (if x1 < cx { x1 + 2.0 * r } else { x1 - 2.0 * r }, y1);
+            // Side by side along x from the left wall (the box is at least four radii wide).
+            x1 = at(0.0, cx, half_w);
+            (x2, y2) = (x1 + 2.0 * r, y1);
         }
+        // The spots inside the box too (the walls must hold them).
+        exp.arena.top = [cx, cy + 0.6 * half_h];
+        exp.arena.bottom = [cx, cy - 0.6 * half_h];
         exp.arena.start_1 = [x1, y1];
         exp.arena.heading_1_deg = h1;
         exp.arena.start_2 = [x2, y2];
