@@ -295,6 +295,27 @@ pub fn damped_lanes<const W: usize>(
     }
 }
 
+/// [`crate::resolve_bodies`] for every lane, lane by lane (its contact with walls and the
+/// impulse branch per body and per wall; the rest of the step stays in lanes): `vel` holds the
+/// damped drive's velocities, which the impulse changes (the settled drive's are never read).
+#[inline(always)]
+pub fn resolve_lanes<const W: usize>(
+    a: &mut PointLanes<W>,
+    b: &mut PointLanes<W>,
+    vel: &mut [VelocityLanes<W>; 2],
+    physics: &crate::Physics,
+) {
+    for l in 0..W {
+        let mut pos = [a.get(l), b.get(l)];
+        let mut v = [vel[0].get(l), vel[1].get(l)];
+        crate::resolve_bodies(&mut pos, &mut v, physics);
+        a.set(l, pos[0]);
+        b.set(l, pos[1]);
+        vel[0].set(l, v[0]);
+        vel[1].set(l, v[1]);
+    }
+}
+
 /// [`crate::resolve_contact`] for every lane, between the bodies of lane `l` in `a` and in `b`.
 #[inline(always)]
 pub fn contact_lanes<const W: usize>(

@@ -222,11 +222,12 @@ pub struct Physics {
 impl Physics {
     /// Whether this is today's model: settled drive, push-apart, no walls (the defaults).
     pub fn is_settled_open(&self) -> bool {
-        matches!(self.drive, Drive::Settled(_)) && self.has_lanes()
+        matches!(self.drive, Drive::Settled(_)) && self.open_push_apart()
     }
 
-    /// Whether the side-by-side lane loop has this model: either drive, push-apart, no walls.
-    pub fn has_lanes(&self) -> bool {
+    /// Whether the contacts are the push-apart on the open plane, which the lane loop resolves in
+    /// SIMD lanes (`lanes::contact_lanes`; walls and the impulse go lane by lane).
+    pub fn open_push_apart(&self) -> bool {
         self.contact == Contact::PushApart && self.walls.is_none()
     }
 }

@@ -1,7 +1,7 @@
 //! Many dyads side by side: the step loop of [`crate::sim`] run for [`LANES`] dyads at once, one
 //! per SIMD lane, for conditions whose two agents both have the Braitenberg reactive layer (every
-//! dynamic condition and reactive-only), with either drive, the push-apart contact and no walls
-//! (`Physics::has_lanes`; walls and the impulse contact run one dyad at a time).
+//! dynamic condition and reactive-only), under every drive, contact and walls option (the
+//! contact with walls and the impulse lane by lane, `resolve_lanes`).
 //!
 //! Each lane holds one dyad with its own random streams; when a lane's play ends, that dyad's
 //! round is judged, learnt from and recorded exactly as [`simulate_dyad`] does it, its next play
@@ -17,7 +17,7 @@
 
 use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
-    drive_lanes, sense_lanes,
+    drive_lanes, resolve_lanes, sense_lanes,
 };
 use crl_body::{Drive, Velocity, noise_terms};
 use crl_game::{Resolution, judge};
@@ -219,9 +219,7 @@ impl<'w, 'm> Batch<'w, 'm> {
             self.next += 1;
             let (dyad, seed) = self.dyads[slot];
             let agents = (self.make)(dyad);
-            // Walls and the impulse contact run one dyad at a time (docs/performance.md).
             let lane_ready = self.world.max_steps > 0
-                && self.world.physics.has_lanes()
                 && match (braitenbergs(&agents), self.controllers) {
                     (Some(c), None) => {
                         self.controllers = Some(c);
@@ -318,7 +316,16 @@ impl<'w, 'm> Batch<'w, 'm> {
                 }
             }
             let [a, b] = &mut self.poses;
-            contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+            if world.physics.open_push_apart() {
+                contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+            } else {
+                resolve_lanes(
+                    &mut a.position,
+                    &mut b.position,
+                    &mut self.vel,
+                    &world.physics,
+                );
+            }
             let mut near = [false; LANES];
             for (l, n) in near.iter_mut().enumerate() {
                 *n = world.arena.within_reach(a.position.get(l))

@@ -119,7 +119,7 @@ fn the_damped_drive_side_by_side_equals_one_by_one() {
     let exp = load("paper.toml", &["body.drive=damped"]);
     for c in &exp.conditions {
         let p = World::new(&exp, c).physics;
-        assert!(p.has_lanes() && !p.is_settled_open());
+        assert!(p.open_push_apart() && !p.is_settled_open());
     }
     same_records(&exp, 2 * LANES as u32 + 3, 20);
     let exp = load(
@@ -144,9 +144,9 @@ fn the_damped_drive_side_by_side_equals_one_by_one() {
 }
 
 #[test]
-fn walls_and_the_impulse_take_the_one_dyad_loop_with_the_same_records() {
-    // Walls and the impulse contact are not in the lane loop: a chunk of such dyads runs one at a
-    // time inside `simulate_dyads` (every build), for the same records.
+fn walls_and_the_impulse_side_by_side_equal_one_by_one() {
+    // Walls and the impulse contact: the lane loop resolves their contacts lane by lane with the
+    // one-body function, for the same records in every build; with short rounds and replays too.
     let walls = "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }";
     for set in [
         &[walls][..],
@@ -158,14 +158,25 @@ fn walls_and_the_impulse_take_the_one_dyad_loop_with_the_same_records() {
             "body.impulse.restitution=0.8",
             walls,
         ][..],
+        // A box two bodies wide: contacts with the walls, in the corners and between the bodies.
+        &[
+            "body.drive=damped",
+            "body.contact=impulse",
+            "arena.walls={ x = [-4.5, 4.5], y = [-0.2, 5.6] }",
+            "arena.start_1=[-3.5, 2.7]",
+            "arena.start_2=[3.5, 2.7]",
+            "rounds.timeout_s=0.6",
+            "rounds.timeout_policy=replay",
+            "rounds.max_replays=2",
+        ][..],
     ] {
         let exp = load("paper.toml", set);
         for c in &exp.conditions {
-            assert!(!World::new(&exp, c).physics.has_lanes(), "{set:?}");
+            assert!(!World::new(&exp, c).physics.open_push_apart(), "{set:?}");
         }
         same_records(&exp, LANES as u32 + 1, 8);
     }
-    // The defaults are the lane loop's model.
+    // The defaults' contacts are resolved in SIMD lanes.
     let exp = load("paper.toml", &[]);
     assert!(
         World::new(&exp, &exp.conditions[1])
