@@ -166,6 +166,48 @@ pub struct ArenaSection {
     pub reach_radius: f64,
     /// Tie radius. Default 1.5.
     pub tie_radius: f64,
+    /// The walls: `"none"` (the open plane, default) or the rectangle of their inner faces,
+    /// `{ x = [left, right], y = [bottom, top] }`.
+    pub walls: WallsSpec,
+}
+
+/// `arena.walls`: none, or the rectangle of the walls' inner faces.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "\"none\" or the walls' inner faces, { x = [left, right], y = [bottom, top] }"
+)]
+pub enum WallsSpec {
+    /// `"none"`: the open plane.
+    None(NoWalls),
+    /// `{ x = [left, right], y = [bottom, top] }`.
+    Rect {
+        /// Left and right walls' x.
+        x: [f64; 2],
+        /// Bottom and top walls' y.
+        y: [f64; 2],
+    },
+}
+
+/// The word `"none"` of [`WallsSpec::None`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoWalls {
+    /// No walls.
+    None,
+}
+
+impl WallsSpec {
+    /// The walls, if any.
+    pub fn walls(&self) -> Option<crl_body::Walls> {
+        match *self {
+            WallsSpec::None(_) => None,
+            WallsSpec::Rect { x, y } => Some(crl_body::Walls {
+                min: glam::DVec2::new(x[0], y[0]),
+                max: glam::DVec2::new(x[1], y[1]),
+            }),
+        }
+    }
 }
 
 impl Default for ArenaSection {
@@ -180,6 +222,7 @@ impl Default for ArenaSection {
             body_radius: 0.48,
             reach_radius: 0.675,
             tie_radius: 1.5,
+            walls: WallsSpec::None(NoWalls::None),
         }
     }
 }
@@ -194,6 +237,15 @@ pub struct BodySection {
     pub k_w: f64,
     /// Time step, seconds. Default 0.002 (ref-2017's 500 steps/s).
     pub dt: f64,
+    /// `settled` (default: the commands set the velocities) or `damped` (ref-2017's Box2D disc).
+    pub drive: DriveKind,
+    /// `push-apart` (default: half the overlap each) or `impulse` (restitution and friction;
+    /// needs the damped drive).
+    pub contact: ContactKind,
+    /// The damped drive's constants, all [ref-2017].
+    pub damped: DampedSection,
+    /// The impulse contact's constants, all [ref-2017].
+    pub impulse: ImpulseSection,
 }
 
 impl Default for BodySection {
@@ -202,6 +254,106 @@ impl Default for BodySection {
             k_v: 19.7,
             k_w: 20.0,
             dt: 0.002,
+            drive: DriveKind::Settled,
+            contact: ContactKind::PushApart,
+            damped: DampedSection::default(),
+            impulse: ImpulseSection::default(),
+        }
+    }
+}
+
+/// `body.drive`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DriveKind {
+    /// `v = k_v (m_l + m_r)`, `omega = k_w (m_r - m_l)` at once.
+    Settled,
+    /// Force and torque on a damped disc (`[body.damped]`).
+    Damped,
+}
+
+/// `body.contact`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactKind {
+    /// Half the overlap each, positions only.
+    PushApart,
+    /// An impulse on the velocities (`[body.impulse]`), then the push-apart.
+    Impulse,
+}
+
+/// `[body.damped]`: the damped drive, all [ref-2017] (`isma_epuck.py`, `Box2DWorld.py`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DampedSection {
+    /// Disc density (mass `density pi r^2`). Default 1.
+    pub density: f64,
+    /// `F = force_gain (m_l + m_r)` along the heading. Default 1000.
+    pub force_gain: f64,
+    /// `T = torque_gain (m_r - m_l)`. Default 50.
+    pub torque_gain: f64,
+    /// Linear damping, 1/s. Default 70.
+    pub linear_damping: f64,
+    /// Angular damping, 1/s. Default 30.
+    pub angular_damping: f64,
+}
+
+impl Default for DampedSection {
+    fn default() -> Self {
+        let p = crl_body::DampedParams::default();
+        Self {
+            density: p.density,
+            force_gain: p.force_gain,
+            torque_gain: p.torque_gain,
+            linear_damping: p.linear_damping,
+            angular_damping: p.angular_damping,
+        }
+    }
+}
+
+impl DampedSection {
+    /// The layer crate's constants.
+    pub fn params(&self) -> crl_body::DampedParams {
+        crl_body::DampedParams {
+            density: self.density,
+            force_gain: self.force_gain,
+            torque_gain: self.torque_gain,
+            linear_damping: self.linear_damping,
+            angular_damping: self.angular_damping,
+        }
+    }
+}
+
+/// `[body.impulse]`: the impulse contact, all [ref-2017].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpulseSection {
+    /// Coefficient of restitution, in [0, 1]. Default 0.
+    pub restitution: f64,
+    /// Friction coefficient between the bodies. Default 200.
+    pub friction: f64,
+    /// Friction coefficient between a body and a wall. Default sqrt(200 * 0.3).
+    pub wall_friction: f64,
+}
+
+impl Default for ImpulseSection {
+    fn default() -> Self {
+        let p = crl_body::ImpulseParams::default();
+        Self {
+            restitution: p.restitution,
+            friction: p.friction,
+            wall_friction: p.wall_friction,
+        }
+    }
+}
+
+impl ImpulseSection {
+    /// The layer crate's constants.
+    pub fn params(&self) -> crl_body::ImpulseParams {
+        crl_body::ImpulseParams {
+            restitution: self.restitution,
+            friction: self.friction,
+            wall_friction: self.wall_friction,
         }
     }
 }
@@ -649,6 +801,7 @@ impl Experiment {
         v.positive("body.k_v", self.body.k_v);
         v.non_negative("body.k_w", self.body.k_w);
         v.positive("body.dt", self.body.dt);
+        self.validate_physics(&mut v);
         let s = &self.sensors;
         v.positive("sensors.range", s.range);
         for (k, x) in [
@@ -897,6 +1050,55 @@ impl Experiment {
         }
     }
 
+    /// The keys of the drive, contact and walls options.
+    fn validate_physics(&self, v: &mut Validator<'_>) {
+        let d = &self.body.damped;
+        v.positive("body.damped.density", d.density);
+        v.finite("body.damped.force_gain", d.force_gain);
+        v.finite("body.damped.torque_gain", d.torque_gain);
+        v.positive("body.damped.linear_damping", d.linear_damping);
+        v.positive("body.damped.angular_damping", d.angular_damping);
+        let i = &self.body.impulse;
+        v.range("body.impulse.restitution", i.restitution, 0.0, 1.0);
+        v.non_negative("body.impulse.friction", i.friction);
+        v.non_negative("body.impulse.wall_friction", i.wall_friction);
+        if self.body.contact == ContactKind::Impulse && self.body.drive != DriveKind::Damped {
+            v.fail(
+                "body.contact",
+                "\"impulse\"".into(),
+                "\"impulse\" needs body.drive = \"damped\" (the settled drive carries no velocity for an impulse to change); use \"push-apart\"",
+            );
+        }
+        let a = &self.arena;
+        if let WallsSpec::Rect { x, y } = a.walls {
+            let r = a.body_radius;
+            for (k, lo, hi) in [("arena.walls.x", x[0], x[1]), ("arena.walls.y", y[0], y[1])] {
+                if !(lo.is_finite() && hi.is_finite() && hi - lo >= 4.0 * r) {
+                    v.fail(
+                        k,
+                        format!("[{lo}, {hi}]"),
+                        "[low, high], finite, at least 4 body radii apart (two bodies side by side)",
+                    );
+                }
+            }
+            let walls = a.walls.walls().expect("a rectangle");
+            for (k, p) in [("arena.top", a.top), ("arena.bottom", a.bottom)] {
+                if !walls.contains(glam::DVec2::new(p[0], p[1]), 0.0) {
+                    v.fail(k, format!("{p:?}"), "a spot inside arena.walls");
+                }
+            }
+            for (k, p) in [("arena.start_1", a.start_1), ("arena.start_2", a.start_2)] {
+                if !walls.contains(glam::DVec2::new(p[0], p[1]), r) {
+                    v.fail(
+                        k,
+                        format!("{p:?}"),
+                        "a start whose body lies inside arena.walls",
+                    );
+                }
+            }
+        }
+    }
+
     /// The learner names in force for a condition.
     pub fn learners_for<'a>(&'a self, c: &'a ConditionSection) -> &'a [String; 2] {
         c.learners.as_ref().unwrap_or(&self.adaptive.learners)
@@ -1095,7 +1297,7 @@ pub fn apply_override(
             }
         };
     }
-    if node.is_table() && !free {
+    if node.is_table() && !free && !TABLE_VALUED.contains(&key.trim()) {
         let keys: Vec<&str> = node
             .as_table()
             .map(|t| t.keys().map(String::as_str).collect())
@@ -1530,6 +1732,9 @@ where
 {
     exact(d).map(Some)
 }
+/// Keys whose value may itself be a table (`arena.walls = { x = [..], y = [..] }` or `"none"`):
+/// `--set` may replace the whole table.
+const TABLE_VALUED: &[&str] = &["arena.walls"];
 
 fn parse_value(raw: &str) -> toml::Value {
     let doc = format!("v = {raw}");
@@ -1630,6 +1835,83 @@ dyads = 50
         // A --set value has no line.
         let err = load(MIN, &["body.dt=-1"]).unwrap_err().to_string();
         assert!(err.starts_with("test.toml: `body.dt`"), "{err}");
+    }
+
+    #[test]
+    fn physics_options_parse_and_default_to_todays_model() {
+        let e = load(MIN, &[]).unwrap();
+        assert_eq!(e.body.drive, DriveKind::Settled);
+        assert_eq!(e.body.contact, ContactKind::PushApart);
+        assert_eq!(e.arena.walls.walls(), None);
+        let text = format!(
+            "[arena]\nwalls = {{ x = [-5.6, 5.6], y = [-1.35, 6.85] }}\n[body]\ndrive = \"damped\"\ncontact = \"impulse\"\n[body.impulse]\nrestitution = 0.5\n{MIN}"
+        );
+        let e = load(&text, &[]).unwrap();
+        assert_eq!(e.body.drive, DriveKind::Damped);
+        assert_eq!(e.body.contact, ContactKind::Impulse);
+        assert_eq!(e.body.impulse.restitution, 0.5);
+        assert_eq!(e.body.impulse.friction, 200.0);
+        let w = e.arena.walls.walls().unwrap();
+        assert_eq!(
+            (w.min.x, w.min.y, w.max.x, w.max.y),
+            (-5.6, -1.35, 5.6, 6.85)
+        );
+        // The same by --set, and back to none.
+        let e = load(
+            MIN,
+            &[
+                "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }",
+                "body.drive=damped",
+                "body.damped.linear_damping=35",
+            ],
+        )
+        .unwrap();
+        assert_eq!(e.arena.walls.walls(), Some(w));
+        assert_eq!(e.body.damped.linear_damping, 35.0);
+        let e = load(&text, &["arena.walls=none"]).unwrap();
+        assert_eq!(e.arena.walls.walls(), None);
+        // The resolved file reads back the same.
+        let e = load(&text, &[]).unwrap();
+        let again = load(&e.to_toml(), &[]).unwrap();
+        assert_eq!(again.arena, e.arena);
+        assert_eq!(again.body, e.body);
+    }
+
+    #[test]
+    fn physics_options_are_validated_with_their_keys() {
+        // The impulse needs velocities: refused with the settled drive, located.
+        let text = format!("[body]\ncontact = \"impulse\"\n{MIN}");
+        let err = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            err.starts_with("test.toml:2:1: `body.contact`") && err.contains("damped"),
+            "{err}"
+        );
+        let cases = [
+            ("body.damped.linear_damping=0", "body.damped.linear_damping"),
+            ("body.damped.density=-1", "body.damped.density"),
+            ("body.impulse.restitution=1.5", "body.impulse.restitution"),
+            ("body.impulse.friction=-1", "body.impulse.friction"),
+            // Narrower than two bodies side by side.
+            (
+                "arena.walls={ x = [-0.9, 0.9], y = [-2, 8] }",
+                "arena.walls.x",
+            ),
+            ("arena.walls={ x = [-6, 6], y = [3, 1] }", "arena.walls.y"),
+            // A start outside the walls (player 1 starts at x = -4).
+            ("arena.walls={ x = [-3, 3], y = [-2, 8] }", "arena.start_1"),
+            // A spot outside the walls (the top spot is at y = 5.2).
+            ("arena.walls={ x = [-6, 6], y = [-2, 5] }", "arena.top"),
+        ];
+        for (set, key) in cases {
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(&format!("`{key}`")), "{set}: {err}");
+        }
+        let err = load(MIN, &["body.drive=fast"]).unwrap_err().to_string();
+        assert!(err.contains("drive") || err.contains("fast"), "{err}");
+        let err = load(&format!("[arena]\nwalls = \"all\"\n{MIN}"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("test.toml") && err.contains("line 2"), "{err}");
     }
 
     #[test]
@@ -1944,7 +2226,10 @@ dyads = 50
         for (set, want) in [
             ("arena.top.2=1", "allowed here: 0..2"),
             ("adaptive.params.q-softmax=1", "adaptive.params.LEARNER.KEY"),
-            ("body=1", "its keys: dt, k_v, k_w"),
+            (
+                "body=1",
+                "its keys: contact, damped, drive, dt, impulse, k_v, k_w",
+            ),
             (
                 "condition.0.speed=1",
                 "allowed here: baseline, dyads, human",

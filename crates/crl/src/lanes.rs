@@ -1,6 +1,7 @@
 //! Many dyads side by side: the step loop of [`crate::sim`] run for [`LANES`] dyads at once, one
 //! per SIMD lane, for conditions whose two agents both have the Braitenberg reactive layer (every
-//! dynamic condition and reactive-only).
+//! dynamic condition and reactive-only), under every drive, contact and walls option (the
+//! contact with walls and the impulse lane by lane, `resolve_lanes`).
 //!
 //! Each lane holds one dyad with its own random streams; when a lane's play ends, that dyad's
 //! round is judged, learnt from and recorded exactly as [`simulate_dyad`] does it, its next play
@@ -15,9 +16,10 @@
 //! operations, so the same bits, on wider registers.
 
 use crl_body::lanes::{
-    PerceptLanes, PointLanes, PoseLanes, WheelLanes, contact_lanes, drive_lanes, sense_lanes,
+    PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
+    drive_lanes, resolve_lanes, sense_lanes,
 };
-use crl_body::noise_terms;
+use crl_body::{Drive, Velocity, noise_terms};
 use crl_game::{Resolution, judge};
 use crl_reactive::lanes::InhibitionLanes;
 use crl_reactive::{Braitenberg, Controller};
@@ -178,6 +180,8 @@ struct Batch<'w, 'm> {
     controllers: Option<[Braitenberg; 2]>,
     lanes: [Option<Lane<'w>>; LANES],
     poses: [PoseLanes<LANES>; 2],
+    /// The damped drive's velocities (unused by the settled drive).
+    vel: [VelocityLanes<LANES>; 2],
     high: PointLanes<LANES>,
     low: PointLanes<LANES>,
     inhibition: [InhibitionLanes<LANES>; 2],
@@ -200,6 +204,7 @@ impl<'w, 'm> Batch<'w, 'm> {
             controllers: None,
             lanes: std::array::from_fn(|_| None),
             poses: Default::default(),
+            vel: Default::default(),
             high: Default::default(),
             low: Default::default(),
             inhibition: Default::default(),
@@ -256,6 +261,8 @@ impl<'w, 'm> Batch<'w, 'm> {
     fn launch(&mut self, l: usize, play: &Play) {
         for i in 0..2 {
             self.poses[i].set(l, play.poses[i]);
+            // At rest at every launch (ref-2017's `restart`), as in the one-dyad loop.
+            self.vel[i].set(l, Velocity::default());
             self.inhibition[i].set(l, play.inhibition[i]);
         }
         self.high.set(l, play.layout.high);
@@ -295,11 +302,30 @@ impl<'w, 'm> Batch<'w, 'm> {
             }
             c0.wheels_lanes(&percepts[0], &self.inhibition[0], &mut wheels[0]);
             c1.wheels_lanes(&percepts[1], &self.inhibition[1], &mut wheels[1]);
-            for (poses, cmd) in self.poses.iter_mut().zip(&wheels) {
-                drive_lanes(poses, cmd, &world.drive, world.dt);
+            match &world.physics.drive {
+                Drive::Settled(_) => {
+                    for (poses, cmd) in self.poses.iter_mut().zip(&wheels) {
+                        drive_lanes(poses, cmd, &world.drive, world.dt);
+                    }
+                }
+                Drive::Damped(body) => {
+                    for ((poses, vel), cmd) in self.poses.iter_mut().zip(&mut self.vel).zip(&wheels)
+                    {
+                        damped_lanes(poses, vel, cmd, body, world.dt);
+                    }
+                }
             }
             let [a, b] = &mut self.poses;
-            contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+            if world.physics.open_push_apart() {
+                contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+            } else {
+                resolve_lanes(
+                    &mut a.position,
+                    &mut b.position,
+                    &mut self.vel,
+                    &world.physics,
+                );
+            }
             let mut near = [false; LANES];
             for (l, n) in near.iter_mut().enumerate() {
                 *n = world.arena.within_reach(a.position.get(l))

@@ -160,3 +160,74 @@ fn timeout_kinds_side_by_side_equal_one_by_one() {
     );
     assert!(s > 0, "no standoff in 0.3 s rounds");
 }
+
+#[test]
+fn the_damped_drive_side_by_side_equals_one_by_one() {
+    // The damped drive (with push-apart on the open plane) has a lane version: each dyad's
+    // record is bit for bit the one-dyad loop's, in every build; with short rounds and replays
+    // too, and with a coarse step whose fast turns take libm's sin_cos.
+    let exp = load("paper.toml", &["body.drive=damped"]);
+    for c in &exp.conditions {
+        let p = World::new(&exp, c).physics;
+        assert!(p.open_push_apart() && !p.is_settled_open());
+    }
+    same_records(&exp, 2 * LANES as u32 + 3, 20);
+    let exp = load(
+        "paper.toml",
+        &[
+            "body.drive=damped",
+            "rounds.timeout_s=0.3",
+            "rounds.timeout_policy=replay",
+            "rounds.max_replays=2",
+        ],
+    );
+    same_records(&exp, LANES as u32 + 2, 12);
+    // The preset fixes `body.drive` and `body.dt`, so the damped drive and the coarse step are
+    // set on the loaded experiment.
+    let mut exp = load("paper.toml", &["reactive.preset=paper-linear"]);
+    exp.body.drive = crl::config::DriveKind::Damped;
+    exp.body.dt = 0.05;
+    same_records(&exp, LANES as u32, 12);
+}
+
+#[test]
+fn walls_and_the_impulse_side_by_side_equal_one_by_one() {
+    // Walls and the impulse contact: the lane loop resolves their contacts lane by lane with the
+    // one-body function, for the same records in every build; with short rounds and replays too.
+    let walls = "arena.walls={ x = [-5.6, 5.6], y = [-1.35, 6.85] }";
+    for set in [
+        &[walls][..],
+        &["body.drive=damped", walls][..],
+        &["body.drive=damped", "body.contact=impulse"][..],
+        &[
+            "body.drive=damped",
+            "body.contact=impulse",
+            "body.impulse.restitution=0.8",
+            walls,
+        ][..],
+        // A box two bodies wide: contacts with the walls, in the corners and between the bodies.
+        &[
+            "body.drive=damped",
+            "body.contact=impulse",
+            "arena.walls={ x = [-4.5, 4.5], y = [-0.2, 5.6] }",
+            "arena.start_1=[-3.5, 2.7]",
+            "arena.start_2=[3.5, 2.7]",
+            "rounds.timeout_s=0.6",
+            "rounds.timeout_policy=replay",
+            "rounds.max_replays=2",
+        ][..],
+    ] {
+        let exp = load("paper.toml", set);
+        for c in &exp.conditions {
+            assert!(!World::new(&exp, c).physics.open_push_apart(), "{set:?}");
+        }
+        same_records(&exp, LANES as u32 + 1, 8);
+    }
+    // The defaults' contacts are resolved in SIMD lanes.
+    let exp = load("paper.toml", &[]);
+    assert!(
+        World::new(&exp, &exp.conditions[1])
+            .physics
+            .is_settled_open()
+    );
+}
