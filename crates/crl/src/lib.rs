@@ -12,6 +12,7 @@ pub mod config;
 pub mod conformance;
 pub mod humans;
 pub mod lanes;
+pub mod outdir;
 pub mod registry;
 pub mod replay;
 pub mod results;

@@ -81,6 +81,9 @@ enum Command {
         /// The HTML file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Overwrite an existing file (never a file of a results directory).
+        #[arg(long)]
+        force: bool,
     },
     /// Re-check the SHA-256 of every output of a results directory against its manifest.
     Verify {
@@ -170,6 +173,12 @@ fn run(cli: Cli) -> Result<(), String> {
             if batch == 0 {
                 return Err("--batch 0: at least 1 dyad per batch".into());
             }
+            if u32::try_from(batch).is_err() {
+                return Err(format!(
+                    "--batch {batch}: at most {} dyads per batch",
+                    u32::MAX
+                ));
+            }
             opts.batch = batch;
             if let Some(sh) = shard {
                 opts.shard = crl::results::Shard::parse(&sh)?;
@@ -209,26 +218,31 @@ fn run(cli: Cli) -> Result<(), String> {
                 crl::humans::read_table(&data)
             }
             .map_err(|e| e.to_string())?;
-            if let Some(t) = table {
-                crl::run::write_all(&t, crl::humans::write_table(&d).as_bytes())
-                    .map_err(|e| format!("{}: {e}", t.display()))?;
+            // Refuse before writing anything: the table is written only if the results are.
+            let table_text = crl::humans::write_table(&d);
+            if let Some(t) = &table {
+                let same = std::fs::read(t).is_ok_and(|old| old == table_text.as_bytes());
+                if t.exists() && !same && !force {
+                    return Err(format!(
+                        "{}: exists and differs from the table of {}; pass --force to overwrite it",
+                        t.display(),
+                        data.display()
+                    ));
+                }
+                if t.is_dir() {
+                    return Err(format!("{}: is a directory, not a file", t.display()));
+                }
             }
-            if out.join("summary.json").exists() && !force {
-                return Err(format!(
-                    "{}: already holds results (summary.json); pass --force to overwrite",
-                    out.display()
-                ));
-            }
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let (sums, accs) = crl::humans::summarise(&d);
             let mut summary = crl::summary::Summary::new("humans", 0, Vec::new());
             summary.add_human_tests(&[], &[], &sums, &accs);
             summary.conditions = sums;
-            crl::run::write_all(&out.join("report.md"), summary.report().as_bytes())
-                .map_err(|e| format!("{}: {e}", out.display()))?;
-            summary
-                .write(&out)
-                .map_err(|e| format!("{}: {e}", out.display()))?;
+            // Refuses the user's files or existing results without --force, before the table.
+            crl::results::write_humans(&out, &summary, &data, force).map_err(|e| e.to_string())?;
+            if let Some(t) = table {
+                crl::run::write_all(&t, table_text.as_bytes())
+                    .map_err(|e| format!("{}: {e}", t.display()))?;
+            }
             print!("{}", summary.table());
             println!("results in {}", out.display());
             Ok(())
@@ -244,7 +258,9 @@ fn run(cli: Cli) -> Result<(), String> {
             condition,
             dyad,
             out,
+            force,
         } => {
+            crl::replay::may_write(&out, force)?;
             crl::replay::write_replay(&results, &condition, dyad, &out)?;
             println!("replay of {condition} dyad {dyad} in {}", out.display());
             Ok(())
@@ -262,6 +278,13 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Check { config, set } => {
             let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             check_learners(&exp, &Registry::builtin(), &config)?;
+            // What `run` checks before it starts, `check` checks too.
+            crl::run::validate_jobs(
+                &crl::run::jobs_of(&exp),
+                exp.human_table().as_deref(),
+                &Registry::builtin(),
+            )
+            .map_err(|e| format!("{}: {e}", config.display()))?;
             println!(
                 "{}: ok ({} conditions)",
                 config.display(),

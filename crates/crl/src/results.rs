@@ -9,7 +9,7 @@
 //! CSV files carry a `.part` suffix and a `checkpoint.json` records how far they are valid.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 use crl_metrics::{Code, DyadStability};
@@ -103,7 +103,8 @@ pub fn config_hash(configs: &[String]) -> String {
     hex(&h.finalize())
 }
 
-fn hex(bytes: &[u8]) -> String {
+/// Bytes as lowercase hex.
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
@@ -130,9 +131,130 @@ pub struct Checkpoint {
     pub next_dyad: u32,
     /// Valid length in bytes of each `.part` file, in [`CSV_FILES`] order.
     pub lengths: [u64; 3],
+    /// SHA-256 of those valid bytes of each `.part` file.
+    #[serde(default)]
+    pub hashes: [String; 3],
+    /// SHA-256 of the checkpoint's other fields (as JSON with `digest` empty): an edited or
+    /// damaged checkpoint is refused.
+    #[serde(default)]
+    pub digest: String,
 }
 
 impl Checkpoint {
+    /// A sealed checkpoint.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        config_hash: &str,
+        seed: u64,
+        shard: Shard,
+        job: usize,
+        next_dyad: u32,
+        lengths: [u64; 3],
+        hashes: [String; 3],
+    ) -> Self {
+        let mut c = Self {
+            config_hash: config_hash.into(),
+            seed,
+            shard,
+            job,
+            next_dyad,
+            lengths,
+            hashes,
+            digest: String::new(),
+        };
+        c.digest = c.compute_digest();
+        c
+    }
+
+    /// The digest the checkpoint's fields give.
+    pub fn compute_digest(&self) -> String {
+        let mut c = self.clone();
+        c.digest.clear();
+        hex(&Sha256::digest(serde_json::to_vec(&c).unwrap_or_default()))
+    }
+
+    /// Refuse a checkpoint that cannot describe the `.part` files of these jobs in `dir`:
+    /// edited, a job or dyad out of range, or more valid bytes than a file holds. The bytes
+    /// themselves are checked against [`Checkpoint::hashes`] when the run reopens the files.
+    pub fn validate(&self, dir: &Path, jobs: &[Job], shard: Shard) -> Result<(), RunError> {
+        let p = Self::path(dir);
+        let damaged = |what: String| {
+            RunError::Resume(format!(
+                "{}: {what}; the checkpoint is damaged: rerun with --force to start over",
+                p.display()
+            ))
+        };
+        if self.digest != self.compute_digest() {
+            return Err(damaged(
+                "its digest does not match its contents (it was edited)".into(),
+            ));
+        }
+        if self.job > jobs.len() {
+            return Err(damaged(format!(
+                "job {} is out of range: the run has {} conditions",
+                self.job,
+                jobs.len()
+            )));
+        }
+        if let Some(j) = jobs.get(self.job) {
+            let r = shard.range(j.cond.dyads);
+            if self.next_dyad < r.start || self.next_dyad > r.end {
+                return Err(damaged(format!(
+                    "next_dyad {} is outside dyads {}..{} of condition `{}` in shard {shard}",
+                    self.next_dyad, r.start, r.end, j.cond.name
+                )));
+            }
+        }
+        for (name, &len) in CSV_FILES.iter().zip(&self.lengths) {
+            let f = crate::outdir::part(dir, name);
+            let have = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+            if len > have {
+                return Err(damaged(format!(
+                    "lengths: {} holds {have} bytes, fewer than the {len} it says are valid",
+                    f.display()
+                )));
+            }
+        }
+        // The valid bytes must hold exactly the dyads before (job, next_dyad): their rows in
+        // dyads.csv, their rounds in rounds.csv, their policies in policies.csv.
+        let done: u64 = jobs
+            .iter()
+            .take(self.job)
+            .map(|j| shard.range(j.cond.dyads).len() as u64)
+            .sum::<u64>()
+            + jobs
+                .get(self.job)
+                .map(|j| (self.next_dyad - shard.range(j.cond.dyads).start) as u64)
+                .unwrap_or(0);
+        let prefix = |i: usize| -> Result<Vec<u8>, RunError> {
+            let p = crate::outdir::part(dir, CSV_FILES[i]);
+            let mut v = Vec::new();
+            std::fs::File::open(&p)
+                .and_then(|f| f.take(self.lengths[i]).read_to_end(&mut v))
+                .map_err(io(&p))?;
+            Ok(v)
+        };
+        let dyads = prefix(1)?;
+        let mut r = csv::Reader::from_reader(dyads.as_slice());
+        let (mut n, mut rounds) = (0u64, 0u64);
+        for row in r.deserialize::<DyadKey>() {
+            let k = row.map_err(|e| damaged(format!("dyads.csv.part: {e}")))?;
+            n += 1;
+            rounds += k.rounds;
+        }
+        let lines = |b: &[u8]| (b.iter().filter(|&&c| c == b'\n').count() as u64).saturating_sub(1);
+        let policies = lines(&prefix(2)?);
+        let round_rows = lines(&prefix(0)?);
+        let per_dyad = 2 * crl_adaptive::State::ALL.len() as u64;
+        if n != done || round_rows != rounds || policies != per_dyad * done {
+            return Err(damaged(format!(
+                "it says {done} dyads are written, but the valid bytes hold {n} dyads, {round_rows} rounds of their {rounds} and {policies} policy rows of their {}",
+                per_dyad * done
+            )));
+        }
+        Ok(())
+    }
+
     /// Path in a results directory.
     pub fn path(dir: &Path) -> PathBuf {
         dir.join("checkpoint.json")
@@ -183,8 +305,35 @@ pub struct Manifest {
     pub end_unix: u64,
     /// Host name.
     pub host: String,
-    /// SHA-256 of each output file by name.
+    /// SHA-256 of each output file by name (recorded trajectories as `trajectories/NAME`).
     pub files: BTreeMap<String, String>,
+    /// SHA-256 of every other field (the manifest as JSON with `digest` empty): an edited seed,
+    /// shard, name, human table or file list is refused by `crl verify`.
+    #[serde(default)]
+    pub digest: String,
+}
+
+/// A path made absolute (canonical when it exists), as the manifest records the human table.
+pub fn absolute(p: Option<&Path>) -> Option<PathBuf> {
+    p.map(|h| std::fs::canonicalize(h).unwrap_or_else(|_| h.to_owned()))
+}
+
+/// The recorded trajectories of `dir`, as manifest names (`trajectories/NAME`), sorted.
+pub fn trajectory_names(dir: &Path) -> Result<Vec<String>, RunError> {
+    let t = dir.join(crate::outdir::TRAJECTORIES);
+    let mut names = Vec::new();
+    if t.is_dir() {
+        for e in std::fs::read_dir(&t).map_err(io(&t))? {
+            let e = e.map_err(io(&t))?;
+            names.push(format!(
+                "{}/{}",
+                crate::outdir::TRAJECTORIES,
+                e.file_name().to_string_lossy()
+            ));
+        }
+    }
+    names.sort();
+    Ok(names)
 }
 
 /// Seconds since the Unix epoch.
@@ -221,7 +370,8 @@ impl Manifest {
         dir.join("manifest.json")
     }
 
-    /// A manifest for `dir`, hashing every output present.
+    /// A sealed manifest for `dir` listing `outputs`, each hashed from its `NAME.part` when
+    /// that is present (before the commit renames it), else from `NAME`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         dir: &Path,
@@ -232,15 +382,15 @@ impl Manifest {
         configs: Vec<String>,
         humans_table: Option<PathBuf>,
         start_unix: u64,
+        outputs: &[String],
     ) -> Result<Self, RunError> {
         let mut files = BTreeMap::new();
-        for name in crate::run::OUTPUT_FILES {
-            let p = dir.join(name);
-            if p.exists() {
-                files.insert(name.to_string(), file_hash(&p)?);
-            }
+        for name in outputs {
+            let p = crate::outdir::part(dir, name);
+            let p = if p.exists() { p } else { dir.join(name) };
+            files.insert(name.clone(), file_hash(&p)?);
         }
-        Ok(Self {
+        let mut m = Self {
             crl_version: env!("CARGO_PKG_VERSION").into(),
             git_commit: git_commit(),
             experiment: experiment.into(),
@@ -254,7 +404,25 @@ impl Manifest {
             end_unix: now_unix(),
             host: host(),
             files,
-        })
+            digest: String::new(),
+        };
+        m.digest = m.compute_digest();
+        Ok(m)
+    }
+
+    /// The digest the manifest's fields give.
+    pub fn compute_digest(&self) -> String {
+        let mut c = self.clone();
+        c.digest.clear();
+        hex(&Sha256::digest(serde_json::to_vec(&c).unwrap_or_default()))
+    }
+
+    /// The manifest as the bytes of `manifest.json`.
+    pub fn to_json(&self) -> Result<Vec<u8>, RunError> {
+        let mut text = serde_json::to_string_pretty(self)
+            .map_err(|e| bad(Path::new(crate::outdir::MANIFEST), e.to_string()))?;
+        text.push('\n');
+        Ok(text.into_bytes())
     }
 
     /// Write atomically: the last file of a complete directory.
@@ -269,6 +437,12 @@ impl Manifest {
     pub fn read(dir: &Path) -> Result<Self, RunError> {
         let p = Self::path(dir);
         if !p.exists() {
+            if dir.join(crate::outdir::PENDING).exists() {
+                return Err(bad(
+                    dir,
+                    "no manifest.json: its finish was interrupted after every output was written; any crl command writing into it (for example the same `crl run` with --resume) completes it",
+                ));
+            }
             return Err(bad(
                 dir,
                 "no manifest.json: the directory is incomplete (interrupted, or not a results directory)",
@@ -297,9 +471,53 @@ impl Manifest {
     }
 }
 
-/// Re-hash every output of `dir` against its manifest. Returns the files checked.
+/// Re-check a results directory against its manifest: the manifest itself (its digest, so no
+/// field was edited, and every output it must list), the SHA-256 of every listed file, no
+/// recorded trajectory left unlisted, and for a run the rows themselves: every condition of
+/// the configuration, every dyad of the manifest's shard exactly once and in order with its
+/// seed, and each dyad's rounds and policies. Returns the files checked.
 pub fn verify(dir: &Path) -> Result<Vec<String>, RunError> {
     let m = Manifest::read(dir)?;
+    let mp = Manifest::path(dir);
+    if m.digest != m.compute_digest() {
+        return Err(bad(
+            &mp,
+            "its digest does not match its contents: the manifest was edited or damaged",
+        ));
+    }
+    if m.config_hash != config_hash(&m.resolved_config) {
+        return Err(bad(&mp, "config_hash does not match resolved_config"));
+    }
+    let required: &[&str] = if m.resolved_config.is_empty() {
+        &HUMANS_FILES
+    } else {
+        &crate::run::OUTPUT_FILES
+    };
+    for r in required {
+        if !m.files.contains_key(*r) {
+            return Err(bad(&mp, format!("lists no `{r}`: an entry was removed")));
+        }
+    }
+    for name in m.files.keys() {
+        let known = required.contains(&name.as_str())
+            || name
+                .strip_prefix("trajectories/")
+                .is_some_and(|t| !t.is_empty() && !t.contains('/') && !t.contains(".."));
+        if !known {
+            return Err(bad(
+                &mp,
+                format!("lists `{name}`, which is not an output of crl"),
+            ));
+        }
+    }
+    for t in trajectory_names(dir)? {
+        if !m.files.contains_key(&t) {
+            return Err(bad(
+                &dir.join(&t),
+                "is not in the manifest (left from another run?)",
+            ));
+        }
+    }
     let mut checked = Vec::new();
     for (name, want) in &m.files {
         let p = dir.join(name);
@@ -315,13 +533,191 @@ pub fn verify(dir: &Path) -> Result<Vec<String>, RunError> {
         }
         checked.push(name.clone());
     }
-    if m.config_hash != config_hash(&m.resolved_config) {
-        return Err(bad(
-            &Manifest::path(dir),
-            "config_hash does not match resolved_config",
-        ));
+    if !m.resolved_config.is_empty() {
+        check_rows(dir, &m)?;
     }
     Ok(checked)
+}
+
+/// The outputs of `crl humans`.
+pub const HUMANS_FILES: [&str; 2] = ["report.md", "summary.json"];
+
+#[derive(Deserialize)]
+struct DyadKey {
+    condition: String,
+    dyad: u32,
+    seed: u64,
+    rounds: u64,
+}
+
+#[derive(Deserialize)]
+struct RowKey {
+    condition: String,
+    dyad: u32,
+}
+
+/// Rows of a file grouped by (condition, dyad) in file order, with their counts; a key seen
+/// again after another is refused (a file is ordered by condition, then dyad).
+fn groups(p: &Path) -> Result<Vec<(String, u32, u64)>, RunError> {
+    let mut r = csv::Reader::from_path(p).map_err(|e| bad(p, e.to_string()))?;
+    let mut out: Vec<(String, u32, u64)> = Vec::new();
+    for (i, row) in r.deserialize::<RowKey>().enumerate() {
+        let k = row.map_err(|e| bad(p, e.to_string()))?;
+        match out.last_mut() {
+            Some(last) if last.0 == k.condition && last.1 == k.dyad => last.2 += 1,
+            _ => {
+                if out.iter().any(|g| g.0 == k.condition && g.1 == k.dyad) {
+                    return Err(bad(
+                        p,
+                        format!(
+                            "line {}: rows of condition `{}` dyad {} are split",
+                            i + 2,
+                            k.condition,
+                            k.dyad
+                        ),
+                    ));
+                }
+                out.push((k.condition, k.dyad, 1));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The rows of a run's CSV files against its manifest (see [`verify`]).
+fn check_rows(dir: &Path, m: &Manifest) -> Result<(), RunError> {
+    let mp = Manifest::path(dir);
+    let jobs = m.jobs(dir)?;
+    let mut expected: Vec<(&str, u32)> = Vec::new();
+    for j in &jobs {
+        if j.exp.experiment.seed != m.seed || j.exp.experiment.name != m.experiment {
+            return Err(bad(
+                &mp,
+                format!(
+                    "seed {} or experiment `{}` differs from its resolved configuration's",
+                    m.seed, m.experiment
+                ),
+            ));
+        }
+        for d in m.shard.range(j.cond.dyads) {
+            expected.push((j.cond.name.as_str(), d));
+        }
+    }
+    let headers = crate::run::csv_headers();
+    for (name, h) in CSV_FILES.iter().zip(&headers) {
+        let p = dir.join(name);
+        let mut first = Vec::with_capacity(h.len());
+        let f = std::fs::File::open(&p).map_err(io(&p))?;
+        BufReader::new(f)
+            .take(h.len() as u64)
+            .read_to_end(&mut first)
+            .map_err(io(&p))?;
+        if &first != h {
+            return Err(bad(&p, "its header is not the header crl writes"));
+        }
+    }
+    let dp = dir.join("dyads.csv");
+    let mut r = csv::Reader::from_path(&dp).map_err(|e| bad(&dp, e.to_string()))?;
+    let mut rounds_of = Vec::with_capacity(expected.len());
+    for (i, row) in r.deserialize::<DyadKey>().enumerate() {
+        let k = row.map_err(|e| bad(&dp, e.to_string()))?;
+        let Some(&(c, d)) = expected.get(i) else {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: condition `{}` dyad {} is beyond the {} dyads of shard {}",
+                    i + 2,
+                    k.condition,
+                    k.dyad,
+                    expected.len(),
+                    m.shard
+                ),
+            ));
+        };
+        if k.condition != c || k.dyad != d {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: expected condition `{c}` dyad {d}, found condition `{}` dyad {}",
+                    i + 2,
+                    k.condition,
+                    k.dyad
+                ),
+            ));
+        }
+        if k.seed != crate::seed::dyad_seed(m.seed, c, d as u64) {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: the seed of `{c}` dyad {d} is not the one seed {} gives",
+                    i + 2,
+                    m.seed
+                ),
+            ));
+        }
+        rounds_of.push(k.rounds);
+    }
+    if rounds_of.len() < expected.len() {
+        let (c, d) = expected[rounds_of.len()];
+        return Err(bad(
+            &dp,
+            format!(
+                "has {} dyads, shard {} has {}: condition `{c}` dyad {d} is missing",
+                rounds_of.len(),
+                m.shard,
+                expected.len()
+            ),
+        ));
+    }
+    let per_dyad_policies = 2 * crl_adaptive::State::ALL.len() as u64;
+    for (name, want) in [
+        ("rounds.csv", None),
+        ("policies.csv", Some(per_dyad_policies)),
+    ] {
+        let p = dir.join(name);
+        let g = groups(&p)?;
+        let got: Vec<(&str, u32)> = g.iter().map(|(c, d, _)| (c.as_str(), *d)).collect();
+        // Dyads with no counted round have no rows in rounds.csv.
+        let want_keys: Vec<(&str, u32)> = expected
+            .iter()
+            .zip(&rounds_of)
+            .filter(|(_, n)| want.is_some() || **n > 0)
+            .map(|(k, _)| *k)
+            .collect();
+        if got != want_keys {
+            let at = got
+                .iter()
+                .zip(&want_keys)
+                .position(|(a, b)| a != b)
+                .unwrap_or(got.len().min(want_keys.len()));
+            let what = match (got.get(at), want_keys.get(at)) {
+                (Some(g), Some(w)) => format!(
+                    "condition `{}` dyad {} where `{}` dyad {} belongs",
+                    g.0, g.1, w.0, w.1
+                ),
+                (None, Some(w)) => format!("condition `{}` dyad {} is missing", w.0, w.1),
+                (Some(g), None) => format!("condition `{}` dyad {} is extra", g.0, g.1),
+                (None, None) => "differs".into(),
+            };
+            return Err(bad(
+                &p,
+                format!("does not cover the dyads of dyads.csv: {what}"),
+            ));
+        }
+        let wants: Vec<u64> = match want {
+            Some(n) => vec![n; want_keys.len()],
+            None => rounds_of.iter().copied().filter(|n| *n > 0).collect(),
+        };
+        for ((c, d, n), w) in g.iter().zip(wants) {
+            if *n != w {
+                return Err(bad(
+                    &p,
+                    format!("condition `{c}` dyad {d} has {n} rows, not {w}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The rows of `rounds.csv` and `dyads.csv` the summary needs.
@@ -454,7 +850,10 @@ pub fn summarize_dir(
     )
 }
 
-/// Write `report.md` and `summary.json` from the final CSV files, then the manifest, last.
+/// Finish a run atomically: `rounds.csv`, `dyads.csv` and `policies.csv` are complete as
+/// `.part` files; the summary is computed from them, `report.md.part` and
+/// `summary.json.part` are written beside them, and [`crate::outdir::commit`] writes the
+/// manifest as the commit record and renames everything into place, `manifest.json` last.
 #[allow(clippy::too_many_arguments)]
 pub fn finish(
     dir: &Path,
@@ -466,10 +865,19 @@ pub fn finish(
     shard: Shard,
     start_unix: u64,
 ) -> Result<Summary, RunError> {
-    let summary = summarize_dir(dir, name, seed, jobs, humans)?;
-    write_all(&dir.join("report.md"), summary.report().as_bytes()).map_err(io(dir))?;
-    summary.write(dir).map_err(io(dir))?;
-    let humans_abs = humans.map(|h| std::fs::canonicalize(h).unwrap_or_else(|_| h.to_owned()));
+    use crate::outdir::{part, write_synced};
+    let summary = summarize(
+        name,
+        seed,
+        jobs,
+        &part(dir, "rounds.csv"),
+        &part(dir, "dyads.csv"),
+        humans,
+    )?;
+    write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
+    write_synced(&part(dir, "summary.json"), &summary_json(&summary)?)?;
+    let mut outputs: Vec<String> = crate::run::OUTPUT_FILES.map(String::from).to_vec();
+    outputs.extend(trajectory_names(dir)?);
     let m = Manifest::new(
         dir,
         name,
@@ -477,38 +885,89 @@ pub fn finish(
         threads,
         shard,
         resolved_configs(jobs),
-        humans_abs,
+        absolute(humans),
         start_unix,
+        &outputs,
     )?;
-    m.write(dir)?;
-    let cp = Checkpoint::path(dir);
-    if cp.exists() {
-        std::fs::remove_file(&cp).map_err(io(&cp))?;
-    }
+    crate::outdir::commit(dir, &m.to_json()?)?;
     Ok(summary)
+}
+
+fn summary_json(s: &Summary) -> Result<Vec<u8>, RunError> {
+    let mut text = serde_json::to_string_pretty(s)
+        .map_err(|e| bad(Path::new("summary.json"), e.to_string()))?;
+    text.push('\n');
+    Ok(text.into_bytes())
+}
+
+/// Write the results of `crl humans` into `dir` the way every results directory is written:
+/// under the directory's lock, refusing the user's files or existing results without `force`,
+/// and finished atomically with a manifest (`data` is recorded as its human table).
+pub fn write_humans(
+    dir: &Path,
+    summary: &Summary,
+    data: &Path,
+    force: bool,
+) -> Result<(), RunError> {
+    use crate::outdir::{Intent, part, write_synced};
+    let (_lock, _) = crate::outdir::open(
+        dir,
+        Intent {
+            force,
+            resume: false,
+        },
+    )?;
+    crate::outdir::clear(dir)?;
+    write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
+    write_synced(&part(dir, "summary.json"), &summary_json(summary)?)?;
+    let outputs = HUMANS_FILES.map(String::from);
+    let m = Manifest::new(
+        dir,
+        "humans",
+        0,
+        1,
+        Shard::ALL,
+        Vec::new(),
+        absolute(Some(data)),
+        now_unix(),
+        &outputs,
+    )?;
+    crate::outdir::commit(dir, &m.to_json()?)
 }
 
 /// Merge shard directories into `out`: the CSV rows of every condition in shard order, then the
 /// summary, report and manifest, byte-identical to a single run of the same configuration and
-/// seed. Refuses shards of different configurations or seeds, and a missing, duplicated or
-/// incomplete shard, naming it.
+/// seed. Every shard is verified first ([`verify`]: its hashes, its conditions, every dyad of
+/// its slice); shards of different configurations or seeds, and a missing, duplicated or
+/// incomplete shard, are refused, naming it. `out` is opened as every results directory is
+/// ([`crate::outdir::open`]) and may not be one of the shards.
 pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, RunError> {
     if shards.is_empty() {
         return Err(bad(out, "no shard directories given"));
     }
     let mut manifests = Vec::new();
     for d in shards {
+        verify(d).map_err(|e| bad(d, format!("not a valid shard: {e}")))?;
         manifests.push((d.clone(), Manifest::read(d)?));
     }
     let first = manifests[0].1.clone();
+    if first.resolved_config.is_empty() {
+        return Err(bad(
+            &manifests[0].0,
+            "holds human results, not a run's shard",
+        ));
+    }
     let n = first.shard.count;
     let mut by_index: BTreeMap<u32, PathBuf> = BTreeMap::new();
     for (d, m) in &manifests {
-        if m.config_hash != first.config_hash || m.seed != first.seed {
+        if m.config_hash != first.config_hash
+            || m.seed != first.seed
+            || m.humans_table != first.humans_table
+        {
             return Err(bad(
                 d,
                 format!(
-                    "configuration or seed differs from {}",
+                    "configuration, human table or seed differs from {}",
                     manifests[0].0.display()
                 ),
             ));
@@ -537,29 +996,53 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Run
     if !missing.is_empty() {
         return Err(bad(out, format!("missing shard(s) {}", missing.join(", "))));
     }
-    if Manifest::path(out).exists() && !force {
-        return Err(RunError::Exists(out.to_owned()));
+    if let Ok(o) = std::fs::canonicalize(out) {
+        for d in shards {
+            if std::fs::canonicalize(d).is_ok_and(|s| s == o) {
+                return Err(bad(
+                    out,
+                    "is one of the shards; merge into another directory",
+                ));
+            }
+        }
     }
-    std::fs::create_dir_all(out).map_err(io(out))?;
+    let (_lock, _) = crate::outdir::open(
+        out,
+        crate::outdir::Intent {
+            force,
+            resume: false,
+        },
+    )?;
+    crate::outdir::clear(out)?;
     let jobs = first.jobs(&manifests[0].0)?;
     for name in CSV_FILES {
-        let target = out.join(format!("{name}.part"));
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&target).map_err(io(&target))?);
-        let mut header_written = false;
+        let target = crate::outdir::part(out, name);
+        let file = std::fs::File::create(&target).map_err(io(&target))?;
+        let mut w = std::io::BufWriter::new(file);
+        let mut header: Option<(String, &PathBuf)> = None;
         // Each shard's file is ordered by job, then dyad: take every job's rows shard by shard.
         let mut per_shard: Vec<BTreeMap<String, Vec<String>>> = Vec::new();
         for dir in by_index.values() {
             let p = dir.join(name);
             let f = std::fs::File::open(&p).map_err(io(&p))?;
             let mut lines = BufReader::new(f).lines();
-            let header = lines
+            let h = lines
                 .next()
                 .transpose()
                 .map_err(io(&p))?
                 .unwrap_or_default();
-            if !header_written {
-                writeln!(w, "{header}").map_err(io(&target))?;
-                header_written = true;
+            match &header {
+                None => {
+                    writeln!(w, "{h}").map_err(io(&target))?;
+                    header = Some((h, dir));
+                }
+                Some((first_h, first_dir)) if *first_h != h => {
+                    return Err(bad(
+                        &p,
+                        format!("its header differs from {}", first_dir.join(name).display()),
+                    ));
+                }
+                Some(_) => {}
             }
             let mut rows: BTreeMap<String, Vec<String>> = BTreeMap::new();
             for line in lines {
@@ -576,9 +1059,17 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Run
                 }
             }
         }
-        w.flush().map_err(io(&target))?;
-        drop(w);
-        std::fs::rename(&target, out.join(name)).map_err(io(&target))?;
+        let f = w.into_inner().map_err(|e| io(&target)(e.into_error()))?;
+        f.sync_all().map_err(io(&target))?;
+    }
+    // Recorded trajectories come along.
+    for (dir, m) in &manifests {
+        for t in m.files.keys().filter(|k| k.starts_with("trajectories/")) {
+            let to = out.join(t);
+            let parent = to.parent().unwrap_or(out);
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+            std::fs::copy(dir.join(t), &to).map_err(io(&to))?;
+        }
     }
     finish(
         out,

@@ -10,6 +10,7 @@ use crl_adaptive::{Action, State};
 use crl_metrics::Code;
 use rayon::prelude::*;
 use serde::Serialize;
+use sha2::{Digest, Sha256};
 
 use crate::config::{ConditionSection, Experiment};
 use crate::lanes::{LANES, simulate_dyads};
@@ -52,6 +53,21 @@ pub enum RunError {
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Threads(String),
+    /// Another process holds the lock of the output directory.
+    #[error(
+        "{0}: another crl command is writing into this directory (it holds the lock); wait for it or choose another --out"
+    )]
+    Busy(PathBuf),
+    /// The output directory holds files that are not crl results.
+    #[error(
+        "{dir}: holds files that are not crl results ({files}); choose another directory, or pass --force to write among them (files of the same names are replaced)"
+    )]
+    Foreign {
+        /// The directory.
+        dir: PathBuf,
+        /// The user's files, comma-separated.
+        files: String,
+    },
 }
 
 /// Options of a run beyond the experiment file.
@@ -156,11 +172,13 @@ struct PolicyRow<'a> {
 }
 
 struct Writers {
-    rounds: csv::Writer<BufWriter<File>>,
-    dyads: csv::Writer<BufWriter<File>>,
-    policies: csv::Writer<BufWriter<File>>,
+    rounds: csv::Writer<BufWriter<Hashing>>,
+    dyads: csv::Writer<BufWriter<Hashing>>,
+    policies: csv::Writer<BufWriter<Hashing>>,
     /// Bytes of each file that are on disk and valid, after the last flush.
     lengths: [u64; 3],
+    /// SHA-256 of those bytes.
+    hashes: [String; 3],
 }
 
 impl Writers {
@@ -176,9 +194,10 @@ impl Writers {
         {
             let p = part(out, name);
             wr.flush().map_err(io(&p))?;
-            let f = wr.get_ref().get_ref();
-            f.sync_data().map_err(io(&p))?;
-            self.lengths[i] = f.metadata().map_err(io(&p))?.len();
+            let h = wr.get_ref().get_ref();
+            h.f.sync_data().map_err(io(&p))?;
+            self.lengths[i] = h.f.metadata().map_err(io(&p))?.len();
+            self.hashes[i] = crate::results::hex(&h.h.clone().finalize());
         }
         Ok(())
     }
@@ -194,7 +213,7 @@ pub const OUTPUT_FILES: [&str; 5] = [
 ];
 
 fn part(dir: &Path, name: &str) -> PathBuf {
-    dir.join(format!("{name}.part"))
+    crate::outdir::part(dir, name)
 }
 
 /// Rounds in which each player relied on the adaptive layer (go-high or go-low).
@@ -273,93 +292,122 @@ pub fn run_jobs(
     registry: &Registry,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
+    use crate::outdir::{self, Intent, State};
     use crate::results::{CSV_FILES, Checkpoint, Manifest, config_hash, resolved_configs};
     let out = &opts.out;
+    // Everything that can be wrong with the configuration fails before anything is created.
+    validate_jobs(jobs, humans, registry)?;
     let start_unix = crate::results::now_unix();
     let hash = config_hash(&resolved_configs(jobs));
-    let complete = Manifest::path(out).exists() || out.join("summary.json").exists();
-    let checkpoint = if opts.resume {
-        Checkpoint::read(out)?
-    } else {
-        None
-    };
-    if let Some(cp) = &checkpoint
-        && (cp.config_hash != hash || cp.seed != seed || cp.shard != opts.shard)
-    {
-        return Err(RunError::Resume(format!(
-            "{}: the interrupted run used another configuration, seed or shard; rerun without --resume (and with --force)",
-            out.display()
-        )));
-    }
-    if !opts.resume && !opts.force && Checkpoint::path(out).exists() {
-        return Err(RunError::Resume(format!(
-            "{} holds an interrupted run: pass --resume to finish it, or --force to start over",
-            out.display()
-        )));
-    }
-    if complete && !opts.force && !(opts.resume && checkpoint.is_none()) {
-        return Err(RunError::Exists(out.clone()));
-    }
-    if opts.resume && checkpoint.is_none() && complete {
-        // Nothing to resume: the run finished. Leave it as it is.
-        return crate::results::summarize_dir(out, name, seed, jobs, humans);
-    }
-    std::fs::create_dir_all(out).map_err(io(out))?;
-    // A fresh run starts from nothing; a resumed one keeps its CSV parts and rewrites the rest.
-    let stale: Vec<&str> = if checkpoint.is_none() {
-        OUTPUT_FILES
-            .iter()
-            .chain(["manifest.json", "checkpoint.json"].iter())
-            .copied()
-            .collect()
-    } else {
-        vec!["report.md", "summary.json", "manifest.json"]
-    };
-    for name in stale {
-        let p = out.join(name);
-        if p.exists() {
-            std::fs::remove_file(&p).map_err(io(&p))?;
+    let (_lock, state) = outdir::open(
+        out,
+        Intent {
+            force: opts.force,
+            resume: opts.resume,
+        },
+    )?;
+    let mut checkpoint = None;
+    match state {
+        State::Complete if opts.resume => {
+            let m = Manifest::read(out)?;
+            if m.config_hash == hash
+                && m.seed == seed
+                && m.shard == opts.shard
+                && m.humans_table == crate::results::absolute(humans)
+            {
+                // Nothing to resume: the run finished. Leave it as it is.
+                return crate::results::summarize_dir(out, name, seed, jobs, humans);
+            }
+            if !opts.force {
+                return Err(RunError::Resume(format!(
+                    "{}: is complete, made with another configuration, seed, dyad count, shard or human table (its manifest: seed {}, shard {}); nothing to resume: pass --force instead of --resume to replace it",
+                    out.display(),
+                    m.seed,
+                    m.shard
+                )));
+            }
         }
+        State::Interrupted if opts.resume => {
+            let cp = Checkpoint::read(out)?.ok_or_else(|| {
+                RunError::Resume(format!("{}: the checkpoint vanished", out.display()))
+            })?;
+            if cp.config_hash != hash || cp.seed != seed || cp.shard != opts.shard {
+                return Err(RunError::Resume(format!(
+                    "{}: the interrupted run used another configuration, seed or shard; rerun without --resume (and with --force)",
+                    out.display()
+                )));
+            }
+            cp.validate(out, jobs, opts.shard)?;
+            checkpoint = Some(cp);
+        }
+        _ => {}
     }
-    // Build one pair per condition up front so a bad learner name fails before any work.
-    for j in jobs {
-        build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
-            condition: j.cond.name.clone(),
-            message,
-        })?;
-    }
-    if let Some(t) = humans {
-        crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+    let first_start = |j: usize| {
+        jobs.get(j)
+            .map(|j| opts.shard.range(j.cond.dyads).start)
+            .unwrap_or(0)
+    };
+    if checkpoint.is_none() {
+        // A fresh run starts from nothing of ours: old outputs, temporaries and trajectories go;
+        // the checkpoint is the first file, so the directory is never without a marker.
+        outdir::clear(out)?;
+        Checkpoint::new(
+            &hash,
+            seed,
+            opts.shard,
+            0,
+            first_start(0),
+            [0; 3],
+            empty_hashes(),
+        )
+        .write(out)?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
         .map_err(|e| RunError::Threads(e.to_string()))?;
-    let open = |i: usize| -> Result<csv::Writer<BufWriter<File>>, RunError> {
+    let headers = csv_headers();
+    let open = |i: usize| -> Result<csv::Writer<BufWriter<Hashing>>, RunError> {
         let p = part(out, CSV_FILES[i]);
-        let (f, header) = match &checkpoint {
+        let (h, valid) = match &checkpoint {
             Some(cp) => {
-                let f = std::fs::OpenOptions::new()
+                let mut f = std::fs::OpenOptions::new()
+                    .read(true)
                     .write(true)
+                    .create(true)
+                    .truncate(false)
                     .open(&p)
                     .map_err(io(&p))?;
                 f.set_len(cp.lengths[i]).map_err(io(&p))?;
-                let mut f = f;
-                std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(io(&p))?;
-                (f, cp.lengths[i] == 0)
+                // The valid prefix must be the bytes the checkpoint hashed; reading it leaves
+                // the file at its end, where the run carries on.
+                let mut h = Sha256::new();
+                std::io::copy(&mut f, &mut h).map_err(io(&p))?;
+                if crate::results::hex(&h.clone().finalize()) != cp.hashes[i] {
+                    return Err(RunError::Resume(format!(
+                        "{}: its first {} bytes are not the ones the checkpoint recorded (the file was changed); rerun with --force to start over",
+                        p.display(),
+                        cp.lengths[i]
+                    )));
+                }
+                (Hashing { f, h }, cp.lengths[i])
             }
-            None => (File::create(&p).map_err(io(&p))?, true),
+            None => (Hashing::new(File::create(&p).map_err(io(&p))?), 0),
         };
-        Ok(csv::WriterBuilder::new()
-            .has_headers(header)
-            .from_writer(BufWriter::with_capacity(1 << 20, f)))
+        let mut bw = BufWriter::with_capacity(1 << 20, h);
+        if valid == 0 {
+            bw.write_all(&headers[i]).map_err(io(&p))?;
+        }
+        Ok(csv::WriterBuilder::new().has_headers(false).from_writer(bw))
     };
     let mut w = Writers {
         rounds: open(0)?,
         dyads: open(1)?,
         policies: open(2)?,
-        lengths: checkpoint.as_ref().map(|c| c.lengths).unwrap_or([0; 3]),
+        lengths: [0; 3],
+        hashes: empty_hashes(),
     };
+    w.flush(out)?;
     let total: u64 = jobs
         .iter()
         .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
@@ -409,11 +457,18 @@ pub fn run_jobs(
         tracing::info!(condition = %j.cond.name, "done");
     }
     w.flush(out)?;
+    // Every dyad is written: a resume from here goes straight to the finish.
+    Checkpoint::new(
+        &hash,
+        seed,
+        opts.shard,
+        jobs.len(),
+        0,
+        w.lengths,
+        w.hashes.clone(),
+    )
+    .write(out)?;
     drop(w);
-    for name in CSV_FILES {
-        let from = part(out, name);
-        std::fs::rename(&from, out.join(name)).map_err(io(&from))?;
-    }
     crate::results::finish(
         out,
         name,
@@ -424,6 +479,128 @@ pub fn run_jobs(
         opts.shard,
         start_unix,
     )
+}
+
+/// Check everything about a run that can be checked before it starts: every condition's
+/// learners build, and the human table (if any) reads. `crl check` and every run call it, so a
+/// configuration `check` passes is one `run` accepts, and `run` creates nothing before.
+pub fn validate_jobs(
+    jobs: &[Job],
+    humans: Option<&Path>,
+    registry: &Registry,
+) -> Result<(), RunError> {
+    for j in jobs {
+        build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
+            condition: j.cond.name.clone(),
+            message,
+        })?;
+    }
+    if let Some(t) = humans {
+        if t.is_dir() {
+            return Err(RunError::Humans(format!(
+                "{}: humans.table is a directory; it must name the per-round table file written by `crl humans --table`",
+                t.display()
+            )));
+        }
+        crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// The SHA-256 of no bytes, for each CSV file.
+fn empty_hashes() -> [String; 3] {
+    std::array::from_fn(|_| crate::results::hex(&Sha256::new().finalize()))
+}
+
+/// The header line of each CSV file, exactly as the csv writer makes it from the row types.
+pub(crate) fn csv_headers() -> [Vec<u8>; 3] {
+    fn header<T: Serialize>(row: T) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(row).expect("a row serializes");
+        let bytes = w.into_inner().expect("in memory");
+        let end = bytes
+            .iter()
+            .position(|&b| b == b'\n')
+            .expect("a header line");
+        bytes[..=end].to_vec()
+    }
+    [
+        header(RoundRow {
+            condition: "",
+            dyad: 0,
+            round: 0,
+            high_at: "",
+            action_1: "",
+            action_2: "",
+            state_1: "",
+            state_2: "",
+            payoff_1: 0.0,
+            payoff_2: 0.0,
+            outcome: "",
+            direction: "",
+            steps: 0,
+            replays: 0,
+            timeout: false,
+        }),
+        header(DyadRow {
+            condition: "",
+            dyad: 0,
+            seed: 0,
+            learner_1: "",
+            learner_2: "",
+            rounds: 0,
+            efficiency: 0.0,
+            fairness: 0.0,
+            stability: 0.0,
+            stability_encoding: "",
+            reliance_1: 0.0,
+            reliance_2: 0.0,
+            high_1: 0,
+            high_2: 0,
+            ties: 0,
+            timeouts: 0,
+            replays: 0,
+            convergence: 0.0,
+        }),
+        header(PolicyRow {
+            condition: "",
+            dyad: 0,
+            player: 0,
+            learner: "",
+            state: "",
+            p_go_high: 0.0,
+            p_go_low: 0.0,
+            p_none: 0.0,
+            value: 0.0,
+        }),
+    ]
+}
+
+/// A file that hashes every byte written to it, so a checkpoint can record the SHA-256 of the
+/// valid prefix of each `.part` file without reading it back.
+pub(crate) struct Hashing {
+    f: File,
+    h: Sha256,
+}
+
+impl Hashing {
+    fn new(f: File) -> Self {
+        Self {
+            f,
+            h: Sha256::new(),
+        }
+    }
+}
+
+impl Write for Hashing {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        let n = self.f.write(b)?;
+        self.h.update(&b[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.f.flush()
+    }
 }
 
 struct CheckpointCtx {
@@ -483,7 +660,8 @@ fn run_condition(
 ) -> Result<(), RunError> {
     let (exp, cond) = (&job.exp, &job.cond);
     let world = World::new(exp, cond);
-    let batch = opts.batch.max(1) as u32;
+    // A batch larger than any dyad count is the whole condition, never a truncated count.
+    let batch = u32::try_from(opts.batch.max(1)).unwrap_or(u32::MAX);
     let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
     let mut start = dyads.start;
     while start < dyads.end {
@@ -525,14 +703,15 @@ fn run_condition(
             }
         }
         w.flush(&opts.out)?;
-        crate::results::Checkpoint {
-            config_hash: cp.hash.clone(),
-            seed: cp.seed,
-            shard: cp.shard,
-            job: job_index,
-            next_dyad: end,
-            lengths: w.lengths,
-        }
+        crate::results::Checkpoint::new(
+            &cp.hash,
+            cp.seed,
+            cp.shard,
+            job_index,
+            end,
+            w.lengths,
+            w.hashes.clone(),
+        )
         .write(&opts.out)?;
         progress.advance((end - start) as u64);
         start = end;

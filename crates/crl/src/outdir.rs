@@ -1,0 +1,382 @@
+//! A results directory as a state machine, and the two mechanisms every command that writes one
+//! uses: [`open`] ("may I write into this directory?", under an OS file lock) and [`commit`]
+//! ("finish atomically").
+//!
+//! States, from the files present (see ARCHITECTURE.md):
+//! - **fresh**: absent, empty, or holding only our own temporaries (`*.part` of an output, the
+//!   lock file): nothing of value, a writer may start.
+//! - **foreign**: holds files but no marker of ours; they are the user's, refused without
+//!   `--force`.
+//! - **running / interrupted**: `checkpoint.json` (a lock held by a live process: running).
+//! - **finishing**: `manifest.json.part`, the commit record, exists: every output is written
+//!   and hashed, only renames remain. Any writer that opens the directory rolls it forward.
+//! - **complete**: `manifest.json`.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::run::{OUTPUT_FILES, RunError};
+
+/// The lock file: an OS lock (`File::try_lock`) on it is held while a command writes. The lock
+/// dies with its process, so a file left by a killed run never blocks a later one.
+pub const LOCK: &str = ".crl.lock";
+/// The checkpoint of a running or interrupted run.
+pub const CHECKPOINT: &str = "checkpoint.json";
+/// The manifest of a complete directory, written last.
+pub const MANIFEST: &str = "manifest.json";
+/// The commit record of a finish: the manifest, before its outputs are renamed into place.
+pub const PENDING: &str = "manifest.json.part";
+/// Where recorded trajectories go.
+pub const TRAJECTORIES: &str = "trajectories";
+
+/// The state of a results directory.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum State {
+    /// Nothing of value: absent, empty, or only our temporaries.
+    Fresh,
+    /// Files that are not ours (their names).
+    Foreign(Vec<String>),
+    /// A run's checkpoint: interrupted (or running, when another process holds the lock).
+    Interrupted,
+    /// A finish's commit record: only renames remain.
+    Finishing,
+    /// A manifest.
+    Complete,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// The temporary of an output name: `NAME.part`.
+pub fn part(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("{name}.part"))
+}
+
+/// Names that only a crl writer leaves behind as temporaries: `NAME.part` of an output, of the
+/// checkpoint or of the manifest, and the temporaries of [`crate::run::write_all`].
+fn is_our_temporary(name: &str) -> bool {
+    if name == LOCK || name == PENDING {
+        return true;
+    }
+    OUTPUT_FILES.iter().chain(&[CHECKPOINT, MANIFEST]).any(|n| {
+        name == format!("{n}.part") || name == Path::new(n).with_extension("part").to_string_lossy()
+    })
+}
+
+/// The state of `dir`, from the files present.
+pub fn state(dir: &Path) -> Result<State, RunError> {
+    if !dir.exists() {
+        return Ok(State::Fresh);
+    }
+    if !dir.is_dir() {
+        return Err(RunError::Io {
+            path: dir.to_owned(),
+            source: std::io::Error::other("exists and is not a directory"),
+        });
+    }
+    if dir.join(MANIFEST).exists() {
+        return Ok(State::Complete);
+    }
+    if dir.join(PENDING).exists() {
+        return Ok(State::Finishing);
+    }
+    if dir.join(CHECKPOINT).exists() {
+        return Ok(State::Interrupted);
+    }
+    let mut foreign = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(io(dir))? {
+        let e = e.map_err(io(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !is_our_temporary(&name) {
+            foreign.push(name);
+        }
+    }
+    foreign.sort();
+    Ok(if foreign.is_empty() {
+        State::Fresh
+    } else {
+        State::Foreign(foreign)
+    })
+}
+
+/// An OS lock on a results directory, released when dropped or when the process dies.
+#[derive(Debug)]
+pub struct Lock {
+    _file: File,
+}
+
+/// Take the lock of `dir` (creating `dir`), or refuse if another process holds it.
+pub fn lock(dir: &Path) -> Result<Lock, RunError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let p = dir.join(LOCK);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .map_err(io(&p))?;
+    match f.try_lock() {
+        Ok(()) => Ok(Lock { _file: f }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::Busy(dir.to_owned())),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(&p)(e)),
+    }
+}
+
+/// What a command means to do with a directory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Intent {
+    /// Overwrite existing results, or write among the user's files.
+    pub force: bool,
+    /// Carry on from an interrupted run (only `crl run`).
+    pub resume: bool,
+}
+
+fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), RunError> {
+    if intent.force {
+        return Ok(());
+    }
+    match st {
+        State::Foreign(files) => Err(RunError::Foreign {
+            dir: dir.to_owned(),
+            files: files.join(", "),
+        }),
+        State::Interrupted if !intent.resume => Err(RunError::Resume(format!(
+            "{} holds an interrupted run: pass --resume to finish it, or --force to start over",
+            dir.display()
+        ))),
+        State::Complete if !intent.resume => Err(RunError::Exists(dir.to_owned())),
+        _ => Ok(()),
+    }
+}
+
+/// May I write into `dir`? Refuses, before creating anything, a directory holding the user's
+/// files, results or an interrupted run that `intent` does not allow to touch; then takes the
+/// lock, rolls an interrupted finish forward, and returns the lock and the state under it.
+pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), RunError> {
+    // Where a lock file exists, a live writer is reported as such before anything else.
+    let lock = if dir.join(LOCK).exists() {
+        lock(dir)?
+    } else {
+        let before = state(dir)?;
+        refuse(dir, &before, intent)?;
+        lock(dir)?
+    };
+    let mut st = state(dir)?;
+    if st == State::Finishing {
+        roll_forward(dir)?;
+        st = State::Complete;
+    }
+    refuse(dir, &st, intent)?;
+    Ok((lock, st))
+}
+
+/// Remove every output of ours from `dir` (outputs, their temporaries, checkpoint, manifest,
+/// commit record, recorded trajectories), leaving the user's other files alone.
+pub fn clear(dir: &Path) -> Result<(), RunError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    for e in std::fs::read_dir(dir).map_err(io(dir))? {
+        let e = e.map_err(io(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let ours = (is_our_temporary(&name) && name != LOCK)
+            || OUTPUT_FILES.contains(&name.as_str())
+            || name == CHECKPOINT
+            || name == MANIFEST;
+        if ours {
+            let p = e.path();
+            std::fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    let t = dir.join(TRAJECTORIES);
+    if t.is_dir() {
+        for e in std::fs::read_dir(&t).map_err(io(&t))? {
+            let p = e.map_err(io(&t))?.path();
+            let name = p.file_name().unwrap_or_default().to_string_lossy();
+            if name.contains("-dyad") && (name.ends_with(".csv") || name.ends_with(".part")) {
+                std::fs::remove_file(&p).map_err(io(&p))?;
+            }
+        }
+        // Only if nothing of the user's is left in it.
+        let _ = std::fs::remove_dir(&t);
+    }
+    sync_dir(dir)
+}
+
+/// Make renames and creations in `dir` durable.
+pub fn sync_dir(dir: &Path) -> Result<(), RunError> {
+    // Opening a directory for fsync works on Unix; elsewhere it is not needed for atomicity.
+    if cfg!(unix) {
+        File::open(dir)
+            .and_then(|f| f.sync_all())
+            .map_err(io(dir))?;
+    }
+    Ok(())
+}
+
+/// A named point of the finish where a test may inject a failure: the environment variable
+/// `CRL_FAULT=abort:POINT` aborts the process there (as a kill -9 would), `CRL_FAULT=fail:POINT`
+/// fails there as a full disk would. Unset, it costs one look-up per point.
+pub fn fault(point: &str) -> std::io::Result<()> {
+    static FAULT: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    let f = FAULT.get_or_init(|| std::env::var("CRL_FAULT").ok());
+    match f.as_deref().and_then(|f| f.split_once(':')) {
+        Some(("abort", p)) if p == point => std::process::abort(),
+        Some(("fail", p)) if p == point => Err(std::io::Error::new(
+            std::io::ErrorKind::StorageFull,
+            format!("no space left on device (injected at {point})"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Write `bytes` to `path` durably (the file is created or replaced, then synced).
+pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    fault(&name).map_err(io(path))?;
+    let mut f = File::create(path).map_err(io(path))?;
+    f.write_all(bytes).map_err(io(path))?;
+    f.sync_all().map_err(io(path))
+}
+
+/// Finish atomically: `outputs` (names in `dir`) are complete as `NAME.part` (trajectories
+/// under their own names); `manifest` is the JSON of the manifest that lists their hashes. The
+/// manifest is first written as the commit record [`PENDING`] (itself through a temporary and a
+/// rename, so it is whole or absent), then [`roll_forward`] renames every output into place and
+/// the record to `manifest.json`, last. Killed before the record exists, the directory is still
+/// interrupted (its checkpoint is intact); killed after, any writer completes the renames.
+pub fn commit(dir: &Path, manifest: &[u8]) -> Result<(), RunError> {
+    let tmp = dir.join("manifest.json.tmp");
+    write_synced(&tmp, manifest)?;
+    let p = dir.join(PENDING);
+    std::fs::rename(&tmp, &p).map_err(io(&p))?;
+    sync_dir(dir)?;
+    fault("committed").map_err(io(&p))?;
+    roll_forward(dir)
+}
+
+/// Complete a committed finish: rename every output listed in the commit record whose
+/// temporary is still there, check that each listed output is in place, then rename the record
+/// to `manifest.json` and drop the checkpoint.
+pub fn roll_forward(dir: &Path) -> Result<(), RunError> {
+    let p = dir.join(PENDING);
+    let text = std::fs::read_to_string(&p).map_err(io(&p))?;
+    let m: crate::results::Manifest = serde_json::from_str(&text).map_err(|e| RunError::Io {
+        path: p.clone(),
+        source: std::io::Error::other(format!("not a manifest: {e}")),
+    })?;
+    for name in m.files.keys() {
+        let from = part(dir, name);
+        let to = dir.join(name);
+        if from.exists() {
+            std::fs::rename(&from, &to).map_err(io(&from))?;
+            fault(&format!("renamed:{name}")).map_err(io(&to))?;
+        } else if !to.exists() {
+            return Err(RunError::Io {
+                path: to,
+                source: std::io::Error::other(
+                    "listed in the commit record but missing: the directory is damaged; rerun with --force",
+                ),
+            });
+        }
+    }
+    sync_dir(dir)?;
+    std::fs::rename(&p, dir.join(MANIFEST)).map_err(io(&p))?;
+    let cp = dir.join(CHECKPOINT);
+    if cp.exists() {
+        std::fs::remove_file(&cp).map_err(io(&cp))?;
+    }
+    sync_dir(dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("crl-outdir-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn states_follow_the_files_present() {
+        let d = tmp("states");
+        assert_eq!(state(&d).unwrap(), State::Fresh);
+        std::fs::create_dir_all(&d).unwrap();
+        assert_eq!(state(&d).unwrap(), State::Fresh);
+        std::fs::write(d.join(LOCK), "").unwrap();
+        std::fs::write(d.join("rounds.csv.part"), "x").unwrap();
+        std::fs::write(d.join("checkpoint.part"), "x").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Fresh);
+        std::fs::write(d.join("report.md"), "mine").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Foreign(vec!["report.md".into()]));
+        std::fs::write(d.join(CHECKPOINT), "{}").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Interrupted);
+        std::fs::write(d.join(PENDING), "{}").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Finishing);
+        std::fs::write(d.join(MANIFEST), "{}").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Complete);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn open_refuses_the_users_files_without_writing_anything() {
+        let d = tmp("foreign");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("rounds.csv"), "mine").unwrap();
+        let no = Intent {
+            force: false,
+            resume: false,
+        };
+        let e = open(&d, no).unwrap_err().to_string();
+        assert!(e.contains("rounds.csv") && e.contains("--force"), "{e}");
+        assert!(!d.join(LOCK).exists(), "a refusal must create nothing");
+        let e = open(&d, Intent { resume: true, ..no }).unwrap_err();
+        assert!(matches!(e, RunError::Foreign { .. }));
+        let (_l, st) = open(&d, Intent { force: true, ..no }).unwrap();
+        assert_eq!(st, State::Foreign(vec!["rounds.csv".into()]));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_held_lock_refuses_a_second_writer_and_dies_with_it() {
+        let d = tmp("lock");
+        let l = lock(&d).unwrap();
+        assert!(matches!(lock(&d), Err(RunError::Busy(_))));
+        drop(l);
+        // The file stays; the lock does not.
+        assert!(d.join(LOCK).exists());
+        let _again = lock(&d).unwrap();
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn clear_removes_ours_and_keeps_the_users() {
+        let d = tmp("clear");
+        std::fs::create_dir_all(d.join(TRAJECTORIES)).unwrap();
+        for f in [
+            "rounds.csv",
+            "summary.json",
+            MANIFEST,
+            CHECKPOINT,
+            "dyads.csv.part",
+        ] {
+            std::fs::write(d.join(f), "x").unwrap();
+        }
+        std::fs::write(d.join(TRAJECTORIES).join("a-dyad0.csv"), "x").unwrap();
+        std::fs::write(d.join("notes.txt"), "mine").unwrap();
+        clear(&d).unwrap();
+        let left: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(left, vec!["notes.txt".to_string()]);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
