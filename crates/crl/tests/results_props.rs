@@ -131,9 +131,10 @@ proptest! {
         let mut bytes = std::fs::read(&p).unwrap();
         for (at, b, kind) in edits {
             let i = at.index(bytes.len().max(1));
+            let last = bytes.len() - 1;
             match kind {
-                0 => bytes[i.min(bytes.len() - 1)] = b,
-                1 => { bytes.remove(i.min(bytes.len() - 1)); }
+                0 => bytes[i.min(last)] = b,
+                1 => { bytes.remove(i.min(last)); }
                 _ => bytes.insert(i, b),
             }
             if bytes.is_empty() { bytes.push(b'{'); }
