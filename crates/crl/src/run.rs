@@ -297,6 +297,10 @@ pub fn run_jobs(
     let out = &opts.out;
     // Everything that can be wrong with the configuration fails before anything is created.
     validate_jobs(jobs, humans, registry)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| RunError::Threads(e.to_string()))?;
     let start_unix = crate::results::now_unix();
     let hash = config_hash(&resolved_configs(jobs));
     let (_lock, state) = outdir::open(
@@ -362,10 +366,6 @@ pub fn run_jobs(
         )
         .write(out)?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .map_err(|e| RunError::Threads(e.to_string()))?;
     let headers = csv_headers();
     let open = |i: usize| -> Result<csv::Writer<BufWriter<Hashing>>, RunError> {
         let p = part(out, CSV_FILES[i]);

@@ -542,7 +542,8 @@ fn a_tampered_checkpoint_is_refused_clearly() {
         .unwrap();
     refused(o, &["no space left"]);
     let cp = Checkpoint::read(&base).unwrap().unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&Path)>)> = vec![
+    type Tamper = Box<dyn Fn(&Path)>;
+    let cases: Vec<(&str, Tamper)> = vec![
         (
             "digest",
             Box::new(|d: &Path| {
