@@ -221,17 +221,9 @@ fn run(cli: Cli) -> Result<(), String> {
             // Refuse before writing anything: the table is written only if the results are.
             let table_text = crl::humans::write_table(&d);
             if let Some(t) = &table {
+                // The same table again is no overwrite; another one needs --force.
                 let same = std::fs::read(t).is_ok_and(|old| old == table_text.as_bytes());
-                if t.exists() && !same && !force {
-                    return Err(format!(
-                        "{}: exists and differs from the table of {}; pass --force to overwrite it",
-                        t.display(),
-                        data.display()
-                    ));
-                }
-                if t.is_dir() {
-                    return Err(format!("{}: is a directory, not a file", t.display()));
-                }
+                crl::outdir::may_write_file(t, force || same).map_err(|e| e.to_string())?;
             }
             let (sums, accs) = crl::humans::summarise(&d);
             let mut summary = crl::summary::Summary::new("humans", 0, Vec::new());

@@ -181,6 +181,15 @@ pub fn clear(dir: &Path) -> Result<(), RunError> {
     if !dir.exists() {
         return Ok(());
     }
+    // The markers of completion first: killed halfway, the directory never looks complete with
+    // some of its files gone (what is left is refused until cleared again with --force).
+    for m in [MANIFEST, PENDING] {
+        let p = dir.join(m);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    sync_dir(dir)?;
     for e in std::fs::read_dir(dir).map_err(io(dir))? {
         let e = e.map_err(io(dir))?;
         let name = e.file_name().to_string_lossy().into_owned();
@@ -206,6 +215,50 @@ pub fn clear(dir: &Path) -> Result<(), RunError> {
         let _ = std::fs::remove_dir(&t);
     }
     sync_dir(dir)
+}
+
+/// May a command write the single file `path` (a replay page, a human table)? Never over a file
+/// of a results directory (an output, a manifest, a checkpoint, a temporary, the lock, a
+/// recorded trajectory), and over any other existing file only with `force`.
+pub fn may_write_file(path: &Path, force: bool) -> Result<(), RunError> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned();
+    let results_dir = |d: &Path| {
+        matches!(
+            state(d),
+            Ok(State::Complete | State::Interrupted | State::Finishing)
+        )
+    };
+    let in_trajectories = parent.file_name().is_some_and(|n| n == TRAJECTORIES)
+        && parent.parent().is_some_and(results_dir);
+    let ours = OUTPUT_FILES.contains(&name.as_str())
+        || is_our_temporary(&name)
+        || name == MANIFEST
+        || name == CHECKPOINT;
+    let refuse = |why: String| RunError::Io {
+        path: path.to_owned(),
+        source: std::io::Error::other(why),
+    };
+    if path.is_dir() {
+        return Err(refuse("is a directory; name the file to write".into()));
+    }
+    if in_trajectories || (ours && results_dir(&parent)) {
+        return Err(refuse(format!(
+            "is a file of the results directory {}; write elsewhere",
+            parent.display()
+        )));
+    }
+    if path.exists() && !force {
+        return Err(refuse("exists; pass --force to overwrite it".into()));
+    }
+    Ok(())
 }
 
 /// Make renames and creations in `dir` durable.

@@ -184,54 +184,7 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
     crate::run::write_all(out, page.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))
 }
 
-/// May `crl replay` write its page to `out`? Never over a file of a results directory (an
-/// output, a manifest, a checkpoint, a recorded trajectory, or anything in a directory that
-/// is being written), and over any other existing file only with `force`.
+/// May `crl replay` write its page to `out`? See [`crate::outdir::may_write_file`].
 pub fn may_write(out: &Path, force: bool) -> Result<(), String> {
-    use crate::outdir::{State, TRAJECTORIES, state};
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = out
-        .file_name()
-        .unwrap_or_default()
-        .to_string_lossy()
-        .into_owned();
-    let results_dir = |d: &Path| {
-        matches!(
-            state(d),
-            Ok(State::Complete | State::Interrupted | State::Finishing)
-        )
-    };
-    let in_trajectories = parent.file_name().is_some_and(|n| n == TRAJECTORIES)
-        && parent.parent().is_some_and(results_dir);
-    let ours = crate::run::OUTPUT_FILES.contains(&name.as_str())
-        || name.ends_with(".part")
-        || [
-            crate::outdir::MANIFEST,
-            crate::outdir::CHECKPOINT,
-            crate::outdir::LOCK,
-        ]
-        .contains(&name.as_str());
-    if out.is_dir() {
-        return Err(format!(
-            "{}: is a directory; name the HTML file to write",
-            out.display()
-        ));
-    }
-    if in_trajectories || (ours && results_dir(&parent)) {
-        return Err(format!(
-            "{}: is a file of the results directory {}; write the page elsewhere",
-            out.display(),
-            parent.display()
-        ));
-    }
-    if out.exists() && !force {
-        return Err(format!(
-            "{}: exists; pass --force to overwrite it",
-            out.display()
-        ));
-    }
-    Ok(())
+    crate::outdir::may_write_file(out, force).map_err(|e| e.to_string())
 }

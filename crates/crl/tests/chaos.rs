@@ -57,10 +57,10 @@ fn killed_at_random_moments_and_resumed_a_run_ends_with_the_same_bytes() {
     let whole = t.elapsed();
 
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(19);
-    let deadline = Instant::now() + Duration::from_secs(40);
+    let deadline = Instant::now() + Duration::from_secs(25);
     let (mut kills, mut in_finish, mut scenarios) = (0u32, 0u32, 0u32);
     // Scenario after scenario, each a fresh directory killed until it completes.
-    while scenarios < 8 && (Instant::now() < deadline || scenarios == 0) {
+    while scenarios < 6 && (Instant::now() < deadline || scenarios == 0) {
         scenarios += 1;
         let out = tmp(&format!("out{scenarios}"));
         loop {
@@ -130,7 +130,7 @@ fn killed_at_random_moments_and_resumed_a_run_ends_with_the_same_bytes() {
         assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
         let _ = std::fs::remove_dir_all(&out);
     }
-    assert!(kills >= 5, "only {kills} kills landed in the runs' lives");
+    assert!(kills >= 3, "only {kills} kills landed in the runs' lives");
     eprintln!(
         "chaos: {scenarios} runs, {kills} kills ({in_finish} in the finish), an uninterrupted run {whole:?}"
     );

@@ -163,6 +163,25 @@ fn the_users_files_are_never_overwritten_without_force() {
         "mine\n"
     );
     ok(verify(&d));
+    // The human table is never written over a file of a results directory, even with --force.
+    let h2 = tmp("humans-into-results");
+    refused(
+        crl()
+            .args([
+                "humans",
+                "--data",
+                human.to_str().unwrap(),
+                "--out",
+                h2.to_str().unwrap(),
+            ])
+            .arg("--table")
+            .arg(d.join("rounds.csv"))
+            .arg("--force")
+            .output()
+            .unwrap(),
+        &["rounds.csv", "results directory"],
+    );
+    assert!(!h2.exists());
     // A humans directory is a results directory like any other: complete, verified, refused.
     let h = tmp("humans");
     ok(crl()
