@@ -60,12 +60,27 @@ pub fn part(dir: &Path, name: &str) -> PathBuf {
 /// Names that only a crl writer leaves behind as temporaries: `NAME.part` of an output, of the
 /// checkpoint or of the manifest, and the temporaries of [`crate::run::write_all`].
 fn is_our_temporary(name: &str) -> bool {
-    if name == LOCK || name == PENDING {
+    if name == LOCK || name == PENDING || name == "manifest.json.tmp" {
         return true;
     }
     OUTPUT_FILES.iter().chain(&[CHECKPOINT, MANIFEST]).any(|n| {
         name == format!("{n}.part") || name == Path::new(n).with_extension("part").to_string_lossy()
     })
+}
+
+/// A `trajectories/` folder holding only trajectory copies under temporary names (a merge
+/// that was not committed).
+fn only_temporaries(t: &Path) -> Result<bool, RunError> {
+    if !t.is_dir() {
+        return Ok(false);
+    }
+    for e in std::fs::read_dir(t).map_err(io(t))? {
+        let name = e.map_err(io(t))?.file_name().to_string_lossy().into_owned();
+        if !(name.contains("-dyad") && name.ends_with(".csv.part")) {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// The state of `dir`, from the files present.
@@ -92,7 +107,7 @@ pub fn state(dir: &Path) -> Result<State, RunError> {
     for e in std::fs::read_dir(dir).map_err(io(dir))? {
         let e = e.map_err(io(dir))?;
         let name = e.file_name().to_string_lossy().into_owned();
-        if !is_our_temporary(&name) {
+        if !is_our_temporary(&name) && !(name == TRAJECTORIES && only_temporaries(&e.path())?) {
             foreign.push(name);
         }
     }
@@ -168,8 +183,17 @@ pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), RunError> {
     };
     let mut st = state(dir)?;
     if st == State::Finishing {
-        roll_forward(dir)?;
-        st = State::Complete;
+        match roll_forward(dir) {
+            Ok(()) => st = State::Complete,
+            // Replacing it anyway: a damaged finish is cleared like anything else of ours.
+            Err(_) if intent.force && !intent.resume => {}
+            Err(e) => return Err(e),
+        }
+    }
+    if st == State::Complete && dir.join(CHECKPOINT).exists() {
+        // The tail of a roll-forward killed before it removed the checkpoint.
+        let cp = dir.join(CHECKPOINT);
+        std::fs::remove_file(&cp).map_err(io(&cp))?;
     }
     refuse(dir, &st, intent)?;
     Ok((lock, st))
@@ -375,6 +399,45 @@ mod tests {
         assert_eq!(state(&d).unwrap(), State::Finishing);
         std::fs::write(d.join(MANIFEST), "{}").unwrap();
         assert_eq!(state(&d).unwrap(), State::Complete);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn an_uncommitted_merges_trajectory_copies_are_temporaries() {
+        let d = tmp("traj-temps");
+        std::fs::create_dir_all(d.join(TRAJECTORIES)).unwrap();
+        std::fs::write(d.join("rounds.csv.part"), "x").unwrap();
+        std::fs::write(d.join("manifest.json.tmp"), "x").unwrap();
+        std::fs::write(d.join(TRAJECTORIES).join("c-dyad1.csv.part"), "x").unwrap();
+        assert_eq!(state(&d).unwrap(), State::Fresh);
+        std::fs::write(d.join(TRAJECTORIES).join("c-dyad2.csv"), "x").unwrap();
+        assert_eq!(
+            state(&d).unwrap(),
+            State::Foreign(vec![TRAJECTORIES.into()])
+        );
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_damaged_commit_record_is_refused_unless_replaced_with_force() {
+        let d = tmp("damaged");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join(PENDING), "{ not json").unwrap();
+        let no = Intent {
+            force: false,
+            resume: true,
+        };
+        let e = open(&d, no).unwrap_err().to_string();
+        assert!(e.contains("not a manifest"), "{e}");
+        let (_l, st) = open(
+            &d,
+            Intent {
+                force: true,
+                resume: false,
+            },
+        )
+        .unwrap();
+        assert_eq!(st, State::Finishing);
         std::fs::remove_dir_all(&d).unwrap();
     }
 

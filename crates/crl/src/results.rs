@@ -226,25 +226,37 @@ impl Checkpoint {
                 .get(self.job)
                 .map(|j| (self.next_dyad - shard.range(j.cond.dyads).start) as u64)
                 .unwrap_or(0);
-        let prefix = |i: usize| -> Result<Vec<u8>, RunError> {
+        // Streamed: the files can be large.
+        let prefix = |i: usize| -> Result<BufReader<std::io::Take<std::fs::File>>, RunError> {
             let p = crate::outdir::part(dir, CSV_FILES[i]);
-            let mut v = Vec::new();
-            std::fs::File::open(&p)
-                .and_then(|f| f.take(self.lengths[i]).read_to_end(&mut v))
-                .map_err(io(&p))?;
-            Ok(v)
+            let f = std::fs::File::open(&p).map_err(io(&p))?;
+            Ok(BufReader::new(f.take(self.lengths[i])))
         };
-        let dyads = prefix(1)?;
-        let mut r = csv::Reader::from_reader(dyads.as_slice());
+        let lines = |i: usize| -> Result<u64, RunError> {
+            let p = crate::outdir::part(dir, CSV_FILES[i]);
+            let mut r = prefix(i)?;
+            let mut n = 0u64;
+            loop {
+                let buf = r.fill_buf().map_err(io(&p))?;
+                if buf.is_empty() {
+                    break;
+                }
+                n += buf.iter().filter(|&&c| c == b'\n').count() as u64;
+                let k = buf.len();
+                r.consume(k);
+            }
+            // Not counting the header.
+            Ok(n.saturating_sub(1))
+        };
+        let mut r = csv::Reader::from_reader(prefix(1)?);
         let (mut n, mut rounds) = (0u64, 0u64);
         for row in r.deserialize::<DyadKey>() {
             let k = row.map_err(|e| damaged(format!("dyads.csv.part: {e}")))?;
             n += 1;
             rounds += k.rounds;
         }
-        let lines = |b: &[u8]| (b.iter().filter(|&&c| c == b'\n').count() as u64).saturating_sub(1);
-        let policies = lines(&prefix(2)?);
-        let round_rows = lines(&prefix(0)?);
+        let policies = lines(2)?;
+        let round_rows = lines(0)?;
         let per_dyad = 2 * crl_adaptive::State::ALL.len() as u64;
         if n != done || round_rows != rounds || policies != per_dyad * done {
             return Err(damaged(format!(
@@ -325,14 +337,15 @@ pub fn trajectory_names(dir: &Path) -> Result<Vec<String>, RunError> {
     if t.is_dir() {
         for e in std::fs::read_dir(&t).map_err(io(&t))? {
             let e = e.map_err(io(&t))?;
-            names.push(format!(
-                "{}/{}",
-                crate::outdir::TRAJECTORIES,
-                e.file_name().to_string_lossy()
-            ));
+            let f = e.file_name().to_string_lossy().into_owned();
+            // A copy still under its temporary name (a merge not yet committed) counts as its
+            // final name.
+            let f = f.strip_suffix(".part").unwrap_or(&f);
+            names.push(format!("{}/{f}", crate::outdir::TRAJECTORIES));
         }
     }
     names.sort();
+    names.dedup();
     Ok(names)
 }
 
@@ -423,14 +436,6 @@ impl Manifest {
             .map_err(|e| bad(Path::new(crate::outdir::MANIFEST), e.to_string()))?;
         text.push('\n');
         Ok(text.into_bytes())
-    }
-
-    /// Write atomically: the last file of a complete directory.
-    pub fn write(&self, dir: &Path) -> Result<(), RunError> {
-        let p = Self::path(dir);
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| bad(&p, e.to_string()))?;
-        text.push('\n');
-        write_all(&p, text.as_bytes()).map_err(io(&p))
     }
 
     /// Read the manifest of a complete directory.
@@ -561,12 +566,13 @@ struct RowKey {
 fn groups(p: &Path) -> Result<Vec<(String, u32, u64)>, RunError> {
     let mut r = csv::Reader::from_path(p).map_err(|e| bad(p, e.to_string()))?;
     let mut out: Vec<(String, u32, u64)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for (i, row) in r.deserialize::<RowKey>().enumerate() {
         let k = row.map_err(|e| bad(p, e.to_string()))?;
         match out.last_mut() {
             Some(last) if last.0 == k.condition && last.1 == k.dyad => last.2 += 1,
             _ => {
-                if out.iter().any(|g| g.0 == k.condition && g.1 == k.dyad) {
+                if !seen.insert((k.condition.clone(), k.dyad)) {
                     return Err(bad(
                         p,
                         format!(
@@ -1065,7 +1071,8 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Run
     // Recorded trajectories come along.
     for (dir, m) in &manifests {
         for t in m.files.keys().filter(|k| k.starts_with("trajectories/")) {
-            let to = out.join(t);
+            // Under a temporary name until the commit renames it.
+            let to = crate::outdir::part(out, t);
             let parent = to.parent().unwrap_or(out);
             std::fs::create_dir_all(parent).map_err(io(parent))?;
             std::fs::copy(dir.join(t), &to).map_err(io(&to))?;

@@ -388,14 +388,24 @@ fn resume_of_a_complete_directory_refuses_another_configuration() {
 #[test]
 fn merge_verifies_every_shard_and_empty_shards_merge() {
     let single = tmp("m-single");
-    ok(run("paper", &single, &["--dyads", "2"]).output().unwrap());
+    let rec = ["--record", "high-dynamic:1"];
+    ok(run("paper", &single, &["--dyads", "2", rec[0], rec[1]])
+        .output()
+        .unwrap());
     // Three shards of two dyads: shard 1/3 holds no dyad at all.
     let shards: Vec<PathBuf> = (1..=3).map(|i| tmp(&format!("m-shard{i}"))).collect();
     for (i, s) in shards.iter().enumerate() {
         ok(run(
             "paper",
             s,
-            &["--dyads", "2", "--shard", &format!("{}/3", i + 1)],
+            &[
+                "--dyads",
+                "2",
+                "--shard",
+                &format!("{}/3", i + 1),
+                rec[0],
+                rec[1],
+            ],
         )
         .output()
         .unwrap());
@@ -422,7 +432,39 @@ fn merge_verifies_every_shard_and_empty_shards_merge() {
     let all: Vec<&PathBuf> = shards.iter().collect();
     ok(merge(&merged, &all));
     same_outputs(&single, &merged);
+    // The recorded trajectory (of shard 3/3) comes along, listed and verified.
+    let t = "trajectories/high-dynamic-dyad1.csv";
+    assert_eq!(
+        std::fs::read(single.join(t)).unwrap(),
+        std::fs::read(merged.join(t)).unwrap()
+    );
     ok(verify(&merged));
+    // A merge killed before its commit leaves only temporaries: the same merge then succeeds.
+    // Killed after the commit, the next command completes it (and, without --force, refuses
+    // to replace it).
+    let killed = tmp("m-killed");
+    for (point, again_ok) in [
+        ("abort:summary.json.part", true),
+        ("abort:committed", false),
+    ] {
+        let _ = std::fs::remove_dir_all(&killed);
+        let mut c = crl();
+        c.arg("merge")
+            .arg(&killed)
+            .args(&shards)
+            .env("CRL_FAULT", point);
+        let o = c.output().unwrap();
+        assert!(!o.status.success(), "{point}");
+        assert!(!killed.join("manifest.json").exists(), "{point}");
+        let o = merge(&killed, &all);
+        if again_ok {
+            ok(o);
+        } else {
+            refused(o, &["already holds results"]);
+        }
+        same_outputs(&single, &killed);
+        ok(verify(&killed));
+    }
 
     // A changed byte in a shard: refused, naming the shard and the file.
     let bad = tmp("m-bad");
@@ -482,7 +524,7 @@ fn merge_verifies_every_shard_and_empty_shards_merge() {
         &[&shard_name, "dyads.csv", "low-dynamic", "dyad 0"],
     );
     assert!(!out.exists() || !out.join("manifest.json").exists());
-    for d in shards.iter().chain([&single, &merged, &bad, &out]) {
+    for d in shards.iter().chain([&single, &merged, &bad, &out, &killed]) {
         let _ = std::fs::remove_dir_all(d);
     }
 }
