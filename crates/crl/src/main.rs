@@ -201,7 +201,15 @@ fn run(cli: Cli) -> Result<(), String> {
             if !quiet {
                 opts.progress = Some(crl::run::terminal_progress("crl run"));
             }
+            let was_complete =
+                resume && matches!(crl::outdir::state(&out), Ok(crl::outdir::State::Complete));
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
+            if was_complete {
+                eprintln!(
+                    "{}: already complete, with this configuration and seed; nothing to resume (its stored results follow)",
+                    out.display()
+                );
+            }
             print!("{}", summary.table());
             println!("results in {}", out.display());
             Ok(())

@@ -379,7 +379,11 @@ fn resume_of_a_complete_directory_refuses_another_configuration() {
     let o = ok(run("scaling", &d, &["--dyads", "3", "--resume"])
         .output()
         .unwrap());
-    assert!(text(&o).contains("high-dynamic"), "{}", text(&o));
+    assert!(
+        text(&o).contains("high-dynamic") && text(&o).contains("already complete"),
+        "{}",
+        text(&o)
+    );
     assert_eq!(std::fs::read(d.join("summary.json")).unwrap(), before);
     ok(verify(&d));
     let _ = std::fs::remove_dir_all(&d);
