@@ -107,7 +107,9 @@ pub fn state(dir: &Path) -> Result<State, RunError> {
     for e in std::fs::read_dir(dir).map_err(io(dir))? {
         let e = e.map_err(io(dir))?;
         let name = e.file_name().to_string_lossy().into_owned();
-        if !is_our_temporary(&name) && !(name == TRAJECTORIES && only_temporaries(&e.path())?) {
+        let temporary =
+            is_our_temporary(&name) || (name == TRAJECTORIES && only_temporaries(&e.path())?);
+        if !temporary {
             foreign.push(name);
         }
     }
