@@ -303,6 +303,15 @@ pub fn run_jobs(
         .map_err(|e| RunError::Threads(e.to_string()))?;
     let start_unix = crate::results::now_unix();
     let hash = config_hash(&resolved_configs(jobs));
+    // The checkpoint belongs to the configuration and to the dyads recorded: a resume that
+    // records others would silently lack the trajectories of the dyads already run.
+    let cp_hash = if opts.record.is_empty() {
+        hash.clone()
+    } else {
+        let mut r = opts.record.clone();
+        r.sort();
+        config_hash(&[hash.clone(), format!("record {r:?}")])
+    };
     let (_lock, state) = outdir::open(
         out,
         Intent {
@@ -335,9 +344,9 @@ pub fn run_jobs(
             let cp = Checkpoint::read(out)?.ok_or_else(|| {
                 RunError::Resume(format!("{}: the checkpoint vanished", out.display()))
             })?;
-            if cp.config_hash != hash || cp.seed != seed || cp.shard != opts.shard {
+            if cp.config_hash != cp_hash || cp.seed != seed || cp.shard != opts.shard {
                 return Err(RunError::Resume(format!(
-                    "{}: the interrupted run used another configuration, seed or shard; rerun without --resume (and with --force)",
+                    "{}: the interrupted run used another configuration, seed, shard or --record; rerun without --resume (and with --force)",
                     out.display()
                 )));
             }
@@ -356,7 +365,7 @@ pub fn run_jobs(
         // the checkpoint is the first file, so the directory is never without a marker.
         outdir::clear(out)?;
         Checkpoint::new(
-            &hash,
+            &cp_hash,
             seed,
             opts.shard,
             0,
@@ -431,7 +440,7 @@ pub fn run_jobs(
         hook: opts.progress.as_deref(),
     };
     let cp = CheckpointCtx {
-        hash: hash.clone(),
+        hash: cp_hash.clone(),
         seed,
         shard: opts.shard,
     };
@@ -459,7 +468,7 @@ pub fn run_jobs(
     w.flush(out)?;
     // Every dyad is written: a resume from here goes straight to the finish.
     Checkpoint::new(
-        &hash,
+        &cp_hash,
         seed,
         opts.shard,
         jobs.len(),

@@ -770,3 +770,34 @@ fn sizes_and_files_are_checked_before_anything_is_created() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn resume_refuses_to_record_other_dyads_than_the_interrupted_run() {
+    let d = tmp("resume-record");
+    refused(
+        run(
+            "scaling",
+            &d,
+            &["--dyads", "3", "--record", "high-dynamic:0"],
+        )
+        .env("CRL_FAULT", "fail:summary.json.part")
+        .output()
+        .unwrap(),
+        &["no space left"],
+    );
+    for other in [&["--record", "high-dynamic:1"][..], &[]] {
+        let mut a = vec!["--dyads", "3", "--resume"];
+        a.extend_from_slice(other);
+        refused(run("scaling", &d, &a).output().unwrap(), &["--record"]);
+    }
+    ok(run(
+        "scaling",
+        &d,
+        &["--dyads", "3", "--record", "high-dynamic:0", "--resume"],
+    )
+    .output()
+    .unwrap());
+    assert!(d.join("trajectories/high-dynamic-dyad0.csv").exists());
+    ok(verify(&d));
+    let _ = std::fs::remove_dir_all(&d);
+}
