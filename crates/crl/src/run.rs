@@ -261,7 +261,8 @@ pub fn jobs_of(exp: &Experiment) -> Vec<Job> {
 
 /// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv`,
 /// `report.md` and `summary.json` into `opts.out`. Files are written under a `.part` name and
-/// renamed when complete, `summary.json` last, so a directory with a `summary.json` is complete.
+/// renamed when the finish commits, `manifest.json` last, so a directory with a `manifest.json`
+/// is complete (see [`crate::outdir`]).
 pub fn run_experiment(
     exp: &Experiment,
     registry: &Registry,
@@ -282,8 +283,10 @@ pub fn run_experiment(
 ///
 /// The CSV files are written as `NAME.part`; after every batch of dyads they are flushed and
 /// `checkpoint.json` records their valid lengths and the next dyad, so `opts.resume` can carry on
-/// after any interruption. At the end the files are renamed, the summary is computed from them
-/// ([`crate::results::summarize`]) and `manifest.json` is written last.
+/// after any interruption. At the end the summary is computed from them
+/// ([`crate::results::summarize`]) and the finish commits atomically
+/// ([`crate::results::finish`]). The directory is opened with [`crate::outdir::open`] (its
+/// lock held to the end) only after the configuration is fully checked ([`validate_jobs`]).
 pub fn run_jobs(
     name: &str,
     seed: u64,
