@@ -75,19 +75,45 @@ impl Default for ExperimentSection {
     }
 }
 
+/// An array of exactly `N` elements: serde's own array impl ignores extra elements, so
+/// `top = [0.0, 5.2, 1.0]` would silently lose one.
+fn exactly<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v = Vec::<T>::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| serde::de::Error::invalid_length(n, &format!("exactly {N} elements").as_str()))
+}
+
+/// [`exactly`] for an optional array.
+fn exactly_some<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    exactly(d).map(Some)
+}
+
 /// `[arena]`: geometry, all [ref-2017].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArenaSection {
     /// Top spot centre. Default [0, 5.2].
+    #[serde(deserialize_with = "exactly")]
     pub top: [f64; 2],
     /// Bottom spot centre. Default [0, 0.2].
+    #[serde(deserialize_with = "exactly")]
     pub bottom: [f64; 2],
     /// Player 1 start. Default [-4, 2.7].
+    #[serde(deserialize_with = "exactly")]
     pub start_1: [f64; 2],
     /// Player 1 heading, degrees (0 = +x). Default 0.
     pub heading_1_deg: f64,
     /// Player 2 start. Default [4, 2.7].
+    #[serde(deserialize_with = "exactly")]
     pub start_2: [f64; 2],
     /// Player 2 heading, degrees. Default 180.
     pub heading_2_deg: f64,
@@ -274,6 +300,7 @@ impl ReactiveSection {
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptiveSection {
     /// Learner names for player 1 and player 2 (registry names). Default actor-critic for both.
+    #[serde(deserialize_with = "exactly")]
     pub learners: [String; 2],
     /// The paper's actor-critic constants.
     #[serde(rename = "actor-critic")]
@@ -363,6 +390,7 @@ pub struct ConditionSection {
     pub dyads: u32,
     /// Learner names for this condition, overriding `[adaptive].learners`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(deserialize_with = "exactly_some")]
     pub learners: Option<[String; 2]>,
     /// Another condition of this file this one is compared with by Mann-Whitney on every metric
     /// (the ablation compares each ablated model with full CRL).

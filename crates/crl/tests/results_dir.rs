@@ -801,3 +801,36 @@ fn resume_refuses_to_record_other_dyads_than_the_interrupted_run() {
     ok(verify(&d));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn an_array_with_extra_elements_is_refused_not_truncated() {
+    let dir = tmp("arrays");
+    std::fs::create_dir_all(&dir).unwrap();
+    let body = std::fs::read_to_string(cfg("scaling")).unwrap();
+    for (extra, line) in [
+        ("[arena]\ntop = [0.0, 5.2, 1.0]\n", "top = [0.0, 5.2, 1.0]"),
+        ("[arena]\nstart_1 = [1.0]\n", "start_1 = [1.0]"),
+        (
+            "[adaptive]\nlearners = [\"actor-critic\", \"actor-critic\", \"random\"]\n",
+            "learners = [",
+        ),
+    ] {
+        let c = dir.join("exp.toml");
+        std::fs::write(&c, format!("{extra}\n{body}")).unwrap();
+        refused(
+            crl().args(["check", c.to_str().unwrap()]).output().unwrap(),
+            &["exp.toml", "line", line, "expected exactly 2 elements"],
+        );
+    }
+    let c = dir.join("exp.toml");
+    std::fs::write(
+        &c,
+        body.replace("dyads = 50", "dyads = 50\nlearners = [\"fixed\"]"),
+    )
+    .unwrap();
+    refused(
+        crl().args(["check", c.to_str().unwrap()]).output().unwrap(),
+        &["expected exactly 2 elements"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
