@@ -132,6 +132,8 @@ struct RoundRow<'a> {
     steps: u32,
     replays: u32,
     timeout: bool,
+    /// `escape` or `standoff` for a round that timed out, empty otherwise.
+    timeout_kind: &'static str,
 }
 
 /// One row of `dyads.csv`.
@@ -553,6 +555,7 @@ pub(crate) fn csv_headers() -> [Vec<u8>; 3] {
             steps: 0,
             replays: 0,
             timeout: false,
+            timeout_kind: "",
         }),
         header(DyadRow {
             condition: "",
@@ -829,6 +832,7 @@ fn write_dyad(
                 steps: r.steps,
                 replays: r.replays,
                 timeout: r.timeout,
+                timeout_kind: r.timeout_kind.map_or("", |k| k.as_str()),
             })
             .map_err(csv_err("rounds.csv"))?;
     }
