@@ -86,6 +86,9 @@ enum Command {
         /// The HTML file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Overwrite an existing file (never a file of a results directory).
+        #[arg(long)]
+        force: bool,
     },
     /// Re-check the SHA-256 of every output of a results directory against its manifest.
     Verify {
@@ -256,6 +259,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
             if batch == 0 {
                 return Err("--batch 0: at least 1 dyad per batch".into());
             }
+            if u32::try_from(batch).is_err() {
+                return Err(format!(
+                    "--batch {batch}: at most {} dyads per batch",
+                    u32::MAX
+                )
+                .into());
+            }
             opts.batch = batch;
             if let Some(sh) = shard {
                 opts.shard = crl::results::Shard::parse(&sh)?;
@@ -285,7 +295,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 )
                 .into());
             }
+            let was_complete =
+                resume && matches!(crl::outdir::state(&out), Ok(crl::outdir::State::Complete));
             let summary = run_experiment(&exp, &registry, &opts).map_err(|e| e.to_string())?;
+            if was_complete {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "{}: already complete, with this configuration and seed; nothing to resume (its stored results follow)",
+                    out.display()
+                );
+            }
             say(&format!(
                 "{}results in {}\n",
                 summary.table(),
@@ -304,27 +323,23 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 crl::humans::read_table(&data)
             }
             .map_err(|e| e.to_string())?;
-            if let Some(t) = table {
-                crl::run::write_all(&t, crl::humans::write_table(&d).as_bytes())
-                    .map_err(|e| format!("{}: {e}", t.display()))?;
+            // Refuse before writing anything: the table is written only if the results are.
+            let table_text = crl::humans::write_table(&d);
+            if let Some(t) = &table {
+                // The same table again is no overwrite; another one needs --force.
+                let same = std::fs::read(t).is_ok_and(|old| old == table_text.as_bytes());
+                crl::outdir::may_write_file(t, force || same).map_err(|e| e.to_string())?;
             }
-            if out.join("summary.json").exists() && !force {
-                return Err(format!(
-                    "{}: already holds results (summary.json); pass --force to overwrite",
-                    out.display()
-                )
-                .into());
-            }
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let (sums, accs) = crl::humans::summarise(&d);
             let mut summary = crl::summary::Summary::new("humans", 0, Vec::new());
             summary.add_human_tests(&[], &[], &sums, &accs);
             summary.conditions = sums;
-            crl::run::write_all(&out.join("report.md"), summary.report().as_bytes())
-                .map_err(|e| format!("{}: {e}", out.display()))?;
-            summary
-                .write(&out)
-                .map_err(|e| format!("{}: {e}", out.display()))?;
+            // Refuses the user's files or existing results without --force, before the table.
+            crl::results::write_humans(&out, &summary, &data, force).map_err(|e| e.to_string())?;
+            if let Some(t) = table {
+                crl::run::write_all(&t, table_text.as_bytes())
+                    .map_err(|e| format!("{}: {e}", t.display()))?;
+            }
             say(&format!(
                 "{}results in {}\n",
                 summary.table(),
@@ -345,7 +360,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             condition,
             dyad,
             out,
+            force,
         } => {
+            crl::replay::may_write(&out, force)?;
             crl::replay::write_replay(&results, &condition, dyad, &out)?;
             say(&format!(
                 "replay of {condition} dyad {dyad} in {}\n",
@@ -370,6 +387,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let set = preset_first(preset, set);
             let exp = Experiment::load(&config, &set).map_err(|e| e.to_string())?;
             check_learners(&exp, &Registry::builtin(), &config)?;
+            // What `run` checks before it starts, `check` checks too.
+            crl::run::validate_jobs(
+                &crl::run::jobs_of(&exp),
+                exp.human_table().as_deref(),
+                &Registry::builtin(),
+            )
+            .map_err(|e| format!("{}: {e}", config.display()))?;
             if print {
                 return say(&exp.to_toml());
             }

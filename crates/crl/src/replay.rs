@@ -78,6 +78,28 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
             traj.display()
         ));
     }
+    // The trajectory must be the one this directory's manifest lists: a file left by another
+    // run (or an edited one) is refused rather than mixed with these rounds.
+    let m = crate::results::Manifest::read(results).map_err(|e| e.to_string())?;
+    let key = format!(
+        "{}/{}",
+        crate::outdir::TRAJECTORIES,
+        traj.file_name().unwrap_or_default().to_string_lossy()
+    );
+    let want = m.files.get(&key).ok_or_else(|| {
+        format!(
+            "{}: not in {}'s manifest (left from another run); rerun with `crl run ... --record {condition}:{dyad}`",
+            traj.display(),
+            results.display()
+        )
+    })?;
+    let got = crate::results::file_hash(&traj).map_err(|e| e.to_string())?;
+    if &got != want {
+        return Err(format!(
+            "{}: its SHA-256 does not match the manifest's (the file was changed)",
+            traj.display()
+        ));
+    }
     let t = crate::run::read_trajectory(&traj)?;
     let arena = Arena {
         top: t.top,
@@ -160,4 +182,9 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
         .replace("__TITLE__", &title)
         .replace("__DATA__", &json);
     crate::run::write_all(out, page.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))
+}
+
+/// May `crl replay` write its page to `out`? See [`crate::outdir::may_write_file`].
+pub fn may_write(out: &Path, force: bool) -> Result<(), String> {
+    crate::outdir::may_write_file(out, force).map_err(|e| e.to_string())
 }

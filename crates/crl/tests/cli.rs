@@ -280,6 +280,7 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_is_an_error_for_every_command() {
             "0",
             "--out",
             &html,
+            "--force",
         ],
         vec!["humans", "--data", table, "--out", &hum, "--force"],
         vec!["--help"],

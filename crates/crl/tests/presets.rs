@@ -52,6 +52,10 @@ fn check_print_shows_the_model_in_force() {
     // The printed configuration is complete: checked and printed again, it is the same text.
     let dir = tmp("print");
     std::fs::create_dir_all(&dir).unwrap();
+    // Its human table is relative to the file, and `check` reads it as `run` would.
+    let table = "human/hawkins-goldstone-2016-rounds.csv";
+    std::fs::create_dir_all(dir.join("human")).unwrap();
+    std::fs::copy(root().join("experiments").join(table), dir.join(table)).unwrap();
     let resolved = dir.join("resolved.toml");
     std::fs::write(&resolved, stdout(&o)).unwrap();
     let again = crl(&["check", resolved.to_str().unwrap(), "--print"]);
