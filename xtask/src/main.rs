@@ -7,6 +7,8 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use crl_studies::StudyOptions;
 
+mod sensitivity;
+
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",
@@ -37,6 +39,9 @@ enum Task {
         #[arg(long = "dyad", id = "dyad")]
         chosen: Vec<u32>,
     },
+    /// Global sensitivity analysis: Morris or Sobol indices of every output over a design space
+    /// (experiments/sensitivity.toml), or --function ishigami|gfunction to check the estimators.
+    Sensitivity(Box<sensitivity::SensitivityCli>),
     /// The benchmark: step and round speed, paper study wall time, speed-up, scaling over dyads.
     Bench {
         /// Print one JSON object instead of a table.
@@ -262,6 +267,9 @@ fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), Str
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Task::Sensitivity(c) = &cli.task {
+        return sensitivity::run(c);
+    }
     let slurm_job = match &cli.task {
         Task::Paper(c) if c.slurm.is_some() => Some(slurm("paper", "paper.toml", c, &[])),
         Task::Ablate(c) if c.slurm.is_some() => Some(slurm("ablate", "ablation.toml", c, &[])),
@@ -340,8 +348,8 @@ fn main() -> ExitCode {
             crl_studies::conventions(&experiments, &o, condition, &d, &registry)
                 .map(|s| (s, o.out, "conventions.svg, replay-*.html"))
         }
-        Task::Bench { .. } => Err(crl_studies::StudyError::Other(
-            "bench runs before this".into(),
+        Task::Bench { .. } | Task::Sensitivity(_) => Err(crl_studies::StudyError::Other(
+            "bench and sensitivity run before this".into(),
         )),
     };
     match result {

@@ -171,7 +171,8 @@ pub const INDICES_HEADER: &str = "output,factor,mu,mu_star,sigma,S1,S1_lo,S1_hi,
 
 fn cell(x: Option<f64>) -> String {
     match x {
-        Some(v) if v.is_finite() => format!("{v}"),
+        // `+ 0.0` writes a negative zero as 0.
+        Some(v) if v.is_finite() => format!("{}", v + 0.0),
         _ => String::new(),
     }
 }

@@ -17,6 +17,7 @@ use crl_metrics::{Code, DyadStability, MeanSe};
 
 pub mod bench;
 pub mod figures;
+pub mod sensitivity;
 pub mod slurm;
 
 use figures::{ConventionRow, SweepPoint, TopView};
