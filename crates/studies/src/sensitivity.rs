@@ -283,7 +283,9 @@ struct PlanExperiment {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct ReplicateOutputs {
     outputs: Vec<String>,
-    values: Vec<Option<f64>>,
+    /// As text in Rust's shortest round-trip form (JSON numbers may not read back to the same
+    /// bits); `null` for an undefined value.
+    values: Vec<Option<String>>,
 }
 
 fn other(e: impl std::fmt::Display) -> StudyError {
@@ -672,6 +674,7 @@ pub fn sensitivity(
                     let mut ro = RunOptions::new(dir.join(&e.name));
                     ro.threads = opts.threads;
                     ro.resume = true;
+                    let was_complete = crl::results::Manifest::path(&ro.out).exists();
                     let summary = run_jobs(
                         &exp0.experiment.name,
                         s,
@@ -680,7 +683,7 @@ pub fn sensitivity(
                         registry,
                         &ro,
                     )?;
-                    done_now += 1;
+                    done_now += usize::from(!was_complete);
                     for (c, _) in &e.conditions {
                         let cs = summary
                             .conditions
@@ -707,7 +710,10 @@ pub fn sensitivity(
                 debug_assert_eq!(v.len(), outputs.len());
                 let j = ReplicateOutputs {
                     outputs: outputs.clone(),
-                    values: v.iter().map(|x| x.is_finite().then_some(*x)).collect(),
+                    values: v
+                        .iter()
+                        .map(|x| x.is_finite().then(|| format!("{x}")))
+                        .collect(),
                 };
                 crl::run::write_all(
                     &journal,
@@ -834,9 +840,19 @@ fn read_journal(path: &Path, outputs: &[String]) -> Result<Option<Vec<f64>>, Stu
             path.display()
         )));
     }
-    Ok(Some(
-        j.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
-    ))
+    j.values
+        .iter()
+        .map(|v| match v {
+            None => Ok(f64::NAN),
+            Some(t) => t.parse::<f64>().map_err(|_| {
+                StudyError::Other(format!(
+                    "{}: `{t}` is not a number; pass --force to start over",
+                    path.display()
+                ))
+            }),
+        })
+        .collect::<Result<Vec<f64>, _>>()
+        .map(Some)
 }
 
 fn num(x: f64) -> String {

@@ -1,0 +1,306 @@
+//! The sensitivity study end to end on small designs and few dyads: its files, its runs (each
+//! one of the runner's), resuming, replicate seeds, the other methods, and its errors.
+
+use std::path::{Path, PathBuf};
+
+use crl::Registry;
+use crl_studies::StudyOptions;
+use crl_studies::sensitivity::{SensitivityArgs, parse_seeds, replicate_dir, sensitivity};
+
+fn experiments() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
+}
+
+/// A folder with a design file over `ablation.toml` and the given extra text.
+fn setup(name: &str, factors: &str, extra: &str) -> (PathBuf, SensitivityArgs, StudyOptions) {
+    let dir = std::env::temp_dir().join(format!("crl-sens-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("sensitivity.toml");
+    let abl = experiments().join("ablation.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "[study]\nexperiments = [{:?}]\nmethod = \"morris\"\ntrajectories = 2\nlevels = 4\n{extra}\n{factors}\n\
+             [[derived]]\nname = \"crl-minus-reactive\"\n\
+             difference = [\"ablation/high-crl/efficiency\", \"ablation/high-reactive-only/efficiency\"]\n",
+            abl.display().to_string()
+        ),
+    )
+    .unwrap();
+    let args = SensitivityArgs {
+        spec,
+        ..Default::default()
+    };
+    let mut o = StudyOptions::new(dir.join("out"));
+    o.dyads = Some(2);
+    (dir, args, o)
+}
+
+const TWO: &str = "[[factor]]\nkey = \"reactive.avoid.k\"\nrange = [2.0, 8.0]\nscale = \"log\"\n\n\
+                   [[factor]]\nkey = \"rounds.timeout_policy\"\nvalues = [\"tie\", \"replay\"]\n";
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn csv(p: &Path) -> Vec<Vec<String>> {
+    read(p)
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+#[test]
+fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
+    let (_, args, o) = setup("morris", TWO, "");
+    let reg = Registry::builtin();
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    // 2 trajectories x (2 + 1) points; 6 conditions x 2 dyads each.
+    assert_eq!(
+        (r.cost.points, r.cost.runs, r.cost.runs_done_now),
+        (6, 6, 6)
+    );
+    assert_eq!(r.cost.dyad_runs, 6 * 6 * 2);
+    assert_eq!(r.outputs.len(), 6 * 4 + 1);
+    let design = csv(&o.out.join("design.csv"));
+    assert_eq!(design.len(), 7);
+    assert_eq!(
+        design[0][..3],
+        ["point", "reactive.avoid.k", "rounds.timeout_policy"]
+    );
+    assert_eq!(design[0].len(), 3 + 25);
+    let col = |name: &str| design[0].iter().position(|c| c == name).unwrap();
+    for row in &design[1..] {
+        // The derived output is the difference of its two outputs.
+        let v = |n: &str| row[col(n)].parse::<f64>().unwrap();
+        let d = v("ablation/high-crl/efficiency") - v("ablation/high-reactive-only/efficiency");
+        assert!((v("crl-minus-reactive") - d).abs() < 1e-12);
+    }
+    let ix = csv(&o.out.join("indices.csv"));
+    assert_eq!(ix.len(), 1 + 25 * 2);
+    assert_eq!(
+        ix[0],
+        [
+            "output", "factor", "mu", "mu_star", "sigma", "S1", "S1_lo", "S1_hi", "ST", "ST_lo",
+            "ST_hi"
+        ]
+    );
+    assert!(ix[1..].iter().all(|r| !r[3].is_empty() && r[5].is_empty()));
+    assert!(o.out.join("figures/morris-crl-minus-reactive.svg").exists());
+    assert!(
+        o.out
+            .join("figures/morris-ablation.high-crl.efficiency.svg")
+            .exists()
+    );
+    assert!(read(&o.out.join("sensitivity.json")).contains("\"dyad_runs\": 72"));
+
+    // Point 2 is exactly `crl run ablation.toml --set ...` with its values.
+    let set = vec![
+        format!("reactive.avoid.k={}", design[2][1]),
+        format!("rounds.timeout_policy={}", design[2][2]),
+    ];
+    let mut exp = crl::Experiment::load(&experiments().join("ablation.toml"), &set).unwrap();
+    exp.set_dyads(2);
+    let alone = o.out.with_file_name("alone");
+    let _ = std::fs::remove_dir_all(&alone);
+    crl::run_experiment(&exp, &reg, &crl::RunOptions::new(&alone)).unwrap();
+    let run = replicate_dir(&o.out, 1, 1).join("ablation");
+    assert!(run.join("manifest.json").exists());
+    assert_eq!(read(&run.join("dyads.csv")), read(&alone.join("dyads.csv")));
+    assert!(crl::results::verify(&run).is_ok());
+
+    // A finished study is not overwritten without --force.
+    let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
+    assert!(e.contains("already holds a finished study"), "{e}");
+}
+
+#[test]
+fn an_interrupted_study_carries_on_with_the_same_bytes() {
+    let (_, args, o) = setup("resume", TWO, "");
+    let reg = Registry::builtin();
+    sensitivity(&args, &o, &reg).unwrap();
+    let files = ["design.csv", "replicates.csv", "indices.csv", "plan.json"];
+    let before: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
+    // As if stopped during point 4: its journal and the end files never written, its run
+    // half-done (checkpoint, no manifest).
+    for f in [
+        "sensitivity.json",
+        "indices.csv",
+        "design.csv",
+        "replicates.csv",
+    ] {
+        std::fs::remove_file(o.out.join(f)).unwrap();
+    }
+    let p4 = replicate_dir(&o.out, 3, 1);
+    std::fs::remove_file(p4.join("outputs.json")).unwrap();
+    std::fs::remove_dir_all(p4.join("ablation")).unwrap();
+    let p5 = replicate_dir(&o.out, 4, 1);
+    std::fs::remove_file(p5.join("outputs.json")).unwrap();
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    // Point 4 is run again; point 5's complete run is only read back.
+    assert_eq!(r.cost.runs_done_now, 1);
+    let after: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
+    assert_eq!(before, after);
+    // Another design on an unfinished study is refused; --force starts over.
+    std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
+    let mut other = args.clone();
+    other.trajectories = Some(3);
+    let e = sensitivity(&other, &o, &reg).unwrap_err().to_string();
+    assert!(e.contains("another design"), "{e}");
+    let mut f = o.clone();
+    f.force = true;
+    let r = sensitivity(&other, &f, &reg).unwrap();
+    assert_eq!((r.cost.points, r.cost.runs_done_now), (9, 9));
+}
+
+#[test]
+fn replicate_seeds_are_averaged() {
+    let (_, mut args, o) = setup(
+        "seeds",
+        "[[factor]]\nkey = \"reactive.avoid.k\"\nrange = [2.0, 8.0]\n",
+        "",
+    );
+    args.seeds = Some("1..2".into());
+    let r = sensitivity(&args, &o, &Registry::builtin()).unwrap();
+    assert_eq!((r.cost.points, r.cost.seeds, r.cost.runs), (4, 2, 8));
+    let d = csv(&o.out.join("design.csv"));
+    let rep = csv(&o.out.join("replicates.csv"));
+    assert_eq!(rep.len(), 1 + 8);
+    assert_eq!(rep[0][..3], ["point", "seed", "reactive.avoid.k"]);
+    let c = 2; // ablation/high-crl/efficiency in design.csv (point, factor, first output)
+    assert_eq!(d[0][c], "ablation/high-crl/efficiency");
+    for p in 1..=4 {
+        let at: Vec<f64> = rep[1..]
+            .iter()
+            .filter(|r| r[0] == p.to_string())
+            .map(|r| r[c + 1].parse().unwrap())
+            .collect();
+        assert_eq!(at.len(), 2);
+        let m: f64 = d[p][c].parse().unwrap();
+        assert!((m - (at[0] + at[1]) / 2.0).abs() < 1e-12);
+    }
+    // Seed 2 is a different run from seed 1.
+    assert_ne!(
+        read(&replicate_dir(&o.out, 0, 1).join("ablation/dyads.csv")),
+        read(&replicate_dir(&o.out, 0, 2).join("ablation/dyads.csv"))
+    );
+}
+
+#[test]
+fn sobol_lhs_and_file_designs_run() {
+    let reg = Registry::builtin();
+    let (_, mut args, o) = setup("sobol", TWO, "samples = 4\n");
+    args.method = Some("sobol".into());
+    args.bootstrap = Some(50);
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(r.cost.points, 4 * (2 + 2));
+    let ix = csv(&o.out.join("indices.csv"));
+    assert!(ix[1..].iter().all(|r| r[3].is_empty()));
+    assert!(o.out.join("figures/sobol-crl-minus-reactive.svg").exists());
+
+    let (_, mut args, o) = setup("lhs", TWO, "samples = 3\n");
+    args.method = Some("lhs".into());
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(r.cost.points, 3);
+    assert!(!o.out.join("indices.csv").exists() && o.out.join("design.csv").exists());
+
+    let (dir, mut args, o) = setup("file", TWO, "");
+    std::fs::write(
+        dir.join("s.txt"),
+        "# SALib form\n2.0 tie\n8.000000e+00 replay\n",
+    )
+    .unwrap();
+    args.method = Some("file".into());
+    args.sample_file = Some(dir.join("s.txt"));
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(r.cost.points, 2);
+    let d = csv(&o.out.join("design.csv"));
+    assert_eq!(d[2][..3], ["2", "8", "replay"]);
+    // A bad sample file names its line and column.
+    std::fs::write(dir.join("s.txt"), "2.0 tie\n9.0 tie\n").unwrap();
+    let mut f = o.clone();
+    f.force = true;
+    let e = sensitivity(&args, &f, &reg).unwrap_err().to_string();
+    assert!(e.contains("s.txt:2:1: `9.0` for `reactive.avoid.k`"), "{e}");
+}
+
+#[test]
+fn bad_design_files_fail_before_any_run() {
+    let reg = Registry::builtin();
+    let check = |name: &str, factors: &str, extra: &str, want: &str| {
+        let (_, args, o) = setup(name, factors, extra);
+        let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
+        assert!(e.contains(want), "{name}: {e}");
+        assert!(!o.out.join("runs").exists(), "{name}: ran");
+    };
+    check(
+        "key",
+        "[[factor]]\nkey = \"reactive.avoid.kk\"\nrange = [1.0, 2.0]\n",
+        "",
+        "design point 1",
+    );
+    check(
+        "both",
+        "[[factor]]\nkey = \"reactive.avoid.k\"\nrange = [1.0, 2.0]\nvalues = [1]\n",
+        "",
+        "factor 1 (`reactive.avoid.k`): give either range",
+    );
+    check(
+        "scale",
+        "[[factor]]\nkey = \"reactive.avoid.k\"\nrange = [1.0, 2.0]\nscale = \"cubic\"\n",
+        "",
+        "scale `cubic`: expected linear or log",
+    );
+    check(
+        "unknown",
+        TWO,
+        "trajectoires = 3\n",
+        "unknown field `trajectoires`",
+    );
+    for (name, method, levels, want) in [
+        (
+            "method",
+            "fast",
+            None,
+            "--method fast: expected morris, sobol, lhs or file",
+        ),
+        (
+            "levels",
+            "morris",
+            Some(3),
+            "Morris needs an even number of levels",
+        ),
+        (
+            "nofile",
+            "file",
+            None,
+            "--method file: name the sample file",
+        ),
+    ] {
+        let (_, mut args, o) = setup(name, TWO, "");
+        args.method = Some(method.into());
+        args.levels = levels;
+        let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
+        assert!(e.contains(want), "{name}: {e}");
+        assert!(!o.out.join("runs").exists(), "{name}: ran");
+    }
+    let (_, args, o) = setup("derived", TWO, "");
+    let text = read(&args.spec).replace("high-reactive-only/efficiency", "high-reactive/eff");
+    std::fs::write(&args.spec, text).unwrap();
+    let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
+    assert!(
+        e.contains("derived `crl-minus-reactive`: no output `ablation/high-reactive/eff`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn seeds_parse() {
+    assert_eq!(parse_seeds("1..3").unwrap(), [1, 2, 3]);
+    assert_eq!(parse_seeds("4").unwrap(), [4]);
+    assert_eq!(parse_seeds("5, 2").unwrap(), [5, 2]);
+    for bad in ["3..1", "1..x", "", "1,1", "a"] {
+        assert!(parse_seeds(bad).is_err(), "{bad}");
+    }
+}
