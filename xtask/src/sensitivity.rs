@@ -43,6 +43,99 @@ pub(crate) struct SensitivityCli {
     /// Method file: the sample file (one column per factor).
     #[arg(long)]
     sample_file: Option<PathBuf>,
+    /// Run only shard I/N of the design's replicates (what a SLURM array task does); the same
+    /// command without --shard then writes the results.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+}
+
+fn abs(p: &std::path::Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| {
+        std::env::current_dir()
+            .map(|d| d.join(p))
+            .unwrap_or_else(|_| p.to_owned())
+    })
+}
+
+/// `--slurm DIR`: write the plan into DIR/study, then the scripts: array task I runs this
+/// binary with `--shard I/N`, the merge job the same command without it.
+fn slurm(c: &SensitivityCli, mut args: SensitivityArgs) -> Result<(), String> {
+    use crl_studies::slurm::{SlurmOptions, shell_quote as q, submit, write_command_scripts};
+    let dir = c.common.slurm.clone().expect("called with --slurm");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let dir = abs(&dir);
+    let out = c
+        .common
+        .out
+        .clone()
+        .map(|o| abs(&o))
+        .unwrap_or(dir.join("study"));
+    let mut o = options("sensitivity", &c.common, false);
+    o.out = out.clone();
+    o.progress = None;
+    args.plan_only = true;
+    let registry = crl::Registry::builtin();
+    let r =
+        crl_studies::sensitivity::sensitivity(&args, &o, &registry).map_err(|e| e.to_string())?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut flags = vec!["sensitivity".to_string(), "--quiet".into(), "--spec".into()];
+    flags.push(args.spec.display().to_string());
+    flags.extend(["--out".into(), out.display().to_string()]);
+    flags.extend(["--threads".into(), c.common.cpus.to_string()]);
+    let mut opt = |k: &str, v: Option<String>| {
+        if let Some(v) = v {
+            flags.extend([k.to_string(), v]);
+        }
+    };
+    opt("--dyads", c.common.dyads.map(|x| x.to_string()));
+    opt("--seed", c.common.seed.map(|x| x.to_string()));
+    opt("--method", c.method.clone());
+    opt("--samples", c.samples.map(|x| x.to_string()));
+    opt("--trajectories", c.trajectories.map(|x| x.to_string()));
+    opt("--levels", c.levels.map(|x| x.to_string()));
+    opt("--seeds", c.seeds.clone());
+    opt("--design-seed", c.design_seed.map(|x| x.to_string()));
+    opt("--bootstrap", c.bootstrap.map(|x| x.to_string()));
+    opt(
+        "--sample-file",
+        c.sample_file.as_ref().map(|p| abs(p).display().to_string()),
+    );
+    for s in &c.common.set {
+        flags.extend(["--set".into(), s.clone()]);
+    }
+    let line: String = std::iter::once(q(&exe.display().to_string()))
+        .chain(flags.iter().map(|f| q(f)))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let n = c.common.shards;
+    let so = SlurmOptions {
+        dir: dir.clone(),
+        shards: n,
+        partition: c.common.partition.clone(),
+        time: c.common.time.clone(),
+        cpus: c.common.cpus,
+    };
+    let s = write_command_scripts(
+        "crl-sensitivity",
+        &format!("{line} --shard \"$I/{n}\""),
+        &line,
+        &so,
+    )
+    .map_err(|e| e.to_string())?;
+    println!(
+        "plan of {} design points x {} seeds in {}; wrote {}, {} and {}",
+        r.cost.points,
+        r.cost.seeds,
+        out.display(),
+        s.array.display(),
+        s.merge.display(),
+        s.submit.display()
+    );
+    if c.common.submit {
+        let (a, m) = submit(&s).map_err(|e| e.to_string())?;
+        println!("submitted: array job {a}, merge job {m} (afterok:{a})");
+    }
+    Ok(())
 }
 
 fn fail(e: impl std::fmt::Display) -> ExitCode {
@@ -51,11 +144,6 @@ fn fail(e: impl std::fmt::Display) -> ExitCode {
 }
 
 pub(crate) fn run(c: &SensitivityCli) -> ExitCode {
-    if c.common.slurm.is_some() {
-        return fail(
-            "sensitivity: --slurm is not supported yet; run it here (it resumes after an interruption)",
-        );
-    }
     if let Some(f) = &c.function {
         let m = match method_of(
             c.method.as_deref().unwrap_or("sobol"),
@@ -95,10 +183,36 @@ pub(crate) fn run(c: &SensitivityCli) -> ExitCode {
         design_seed: c.design_seed,
         bootstrap: c.bootstrap,
         sample_file: c.sample_file.clone(),
+        shard: match c
+            .shard
+            .as_deref()
+            .map(crl_studies::sensitivity::parse_shard)
+        {
+            None => None,
+            Some(Ok(s)) => Some(s),
+            Some(Err(e)) => return fail(e),
+        },
+        plan_only: false,
     };
+    if c.common.slurm.is_some() {
+        return match slurm(c, args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(e),
+        };
+    }
     let o = options("sensitivity", &c.common, false);
     let registry = crl::Registry::builtin();
     match crl_studies::sensitivity::sensitivity(&args, &o, &registry) {
+        Ok(r) if args.shard.is_some() => {
+            println!(
+                "shard {}: {} of {} runs done now, {:.1} s; the same command without --shard writes the results",
+                c.shard.as_deref().unwrap_or_default(),
+                r.cost.runs_done_now,
+                r.cost.runs,
+                r.cost.seconds
+            );
+            ExitCode::SUCCESS
+        }
         Ok(r) => {
             let derived: Vec<String> = r
                 .outputs

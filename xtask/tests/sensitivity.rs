@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn setup() -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("crl-xtask-sens-{}", std::process::id()));
+fn setup(name: &str) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("crl-xtask-sens-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let abl = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/ablation.toml");
@@ -57,7 +57,7 @@ fn read(p: &Path) -> Vec<u8> {
 
 #[test]
 fn a_killed_study_resumes_to_the_same_bytes() {
-    let (dir, spec) = setup();
+    let (dir, spec) = setup("kill");
     let whole = dir.join("whole");
     let st = study(&spec, &whole).output().unwrap();
     assert!(
@@ -110,5 +110,53 @@ fn a_killed_study_resumes_to_the_same_bytes() {
             );
         }
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn slurm_writes_the_plan_and_a_shard_array() {
+    let (dir, spec) = setup("slurm");
+    let slurm = dir.join("slurm");
+    let st = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["sensitivity", "--quiet", "--dyads", "3", "--spec"])
+        .arg(&spec)
+        .arg("--slurm")
+        .arg(&slurm)
+        .args(["--shards", "3", "--cpus", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let array = String::from_utf8_lossy(&read(&slurm.join("array.sbatch"))).into_owned();
+    let merge = String::from_utf8_lossy(&read(&slurm.join("merge.sbatch"))).into_owned();
+    assert!(array.contains("#SBATCH --array=1-3"), "{array}");
+    assert!(array.contains("--shard \"$I/3\""), "{array}");
+    assert!(
+        array.contains("'--dyads' '3'") && array.contains("'--threads' '2'"),
+        "{array}"
+    );
+    assert!(!merge.contains("--shard"), "{merge}");
+    assert!(slurm.join("study/plan.json").exists());
+    assert!(
+        !slurm.join("study/runs").exists(),
+        "nothing runs before submission"
+    );
+    // What the array and the merge job run, here: the three shards, then the plain command.
+    let line = |shard: Option<&str>| {
+        let mut c = study(&spec, &slurm.join("study"));
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    for s in ["1/3", "2/3", "3/3"] {
+        assert!(line(Some(s)).contains(&format!("shard {s}")));
+    }
+    assert!(line(None).contains("18 runs (0 now)"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -185,6 +185,26 @@ pub struct SensitivityArgs {
     pub bootstrap: Option<usize>,
     /// A sample file (method `file`).
     pub sample_file: Option<PathBuf>,
+    /// Run only shard `I` of `N` (1-based) of the replicates (point and seed), `r` in shard
+    /// `I` when `r mod N = I - 1`, and stop there: the same command without a shard then finds
+    /// every replicate done and writes the results.
+    pub shard: Option<(u32, u32)>,
+    /// Only check the design and write `plan.json` (what a SLURM submission does first).
+    pub plan_only: bool,
+}
+
+/// Parse a shard `I/N` (1 <= I <= N).
+pub fn parse_shard(s: &str) -> Result<(u32, u32), StudyError> {
+    let bad = || StudyError::Other(format!("--shard {s}: expected I/N with 1 <= I <= N"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i, n))
 }
 
 /// Parse replicate seeds: `A..B` (inclusive), `A,B,...` or `A`.
@@ -646,89 +666,147 @@ pub fn sensitivity(
     };
     let plan_text = serde_json::to_string_pretty(&plan).map_err(other)?;
     let out = &opts.out;
+    if args.shard.is_some() && opts.force {
+        return Err(StudyError::Other(
+            "--force with --shard: a shard never removes the others' work; start over without --shard".into(),
+        ));
+    }
     prepare_out(out, &plan_text, opts.force)?;
+    let in_shard = |r: usize| match args.shard {
+        Some((i, n)) => r % n as usize == (i - 1) as usize,
+        None => true,
+    };
+    let shard_report = |done_now: usize, started: &Instant| StudyReport {
+        method: method.clone(),
+        factors: design.factors.iter().map(|f| f.name.clone()).collect(),
+        outputs: outputs.clone(),
+        seeds: seeds.clone(),
+        cost: Cost {
+            points: design.len(),
+            seeds: seeds.len(),
+            runs: design.len() * seeds.len() * exps.len(),
+            runs_done_now: done_now,
+            dyad_runs: exps.iter().map(|e| e.dyads).sum::<u64>()
+                * (0..design.len() * seeds.len())
+                    .filter(|&r| in_shard(r))
+                    .count() as u64,
+            seconds: started.elapsed().as_secs_f64(),
+        },
+        out: out.clone(),
+        ranking: Vec::new(),
+    };
+    if args.plan_only {
+        return Ok(shard_report(0, &started));
+    }
 
     // The runs.
     let total_runs = design.len() * seeds.len() * exps.len();
     let dyads_per_replicate: u64 = exps.iter().map(|e| e.dyads).sum();
-    let mut done_now = 0usize;
-    let mut runs_seen = 0u64;
-    // values[p][s] = outputs of point p at seed s
-    let mut values: Vec<Vec<Vec<f64>>> = Vec::with_capacity(design.len());
-    for (p, per) in point_jobs.iter().enumerate() {
-        let mut at_seeds = Vec::with_capacity(seeds.len());
-        for &s in &seeds {
-            let dir = replicate_dir(out, p, s);
-            let journal = dir.join("outputs.json");
-            let v = if let Some(v) = read_journal(&journal, &outputs)? {
-                v
-            } else {
-                std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-                let mut v = Vec::with_capacity(outputs.len());
-                for (e, jobs) in exps.iter().zip(per) {
-                    let mut jobs = jobs.clone();
-                    for j in &mut jobs {
-                        j.exp.experiment.seed = s;
-                    }
-                    let exp0 = &jobs[0].exp;
-                    let mut ro = RunOptions::new(dir.join(&e.name));
-                    ro.threads = opts.threads;
-                    ro.resume = true;
-                    let was_complete = crl::results::Manifest::path(&ro.out).exists();
-                    let summary = run_jobs(
-                        &exp0.experiment.name,
-                        s,
-                        &jobs,
-                        exp0.human_table().as_deref(),
-                        registry,
-                        &ro,
-                    )?;
-                    done_now += usize::from(!was_complete);
-                    for (c, _) in &e.conditions {
-                        let cs = summary
-                            .conditions
-                            .iter()
-                            .find(|x| x.name == *c)
-                            .ok_or_else(|| {
-                                StudyError::Other(format!("{}: no condition {c}", dir.display()))
-                            })?;
-                        v.push(cs.efficiency.mean);
-                        v.push(cs.fairness.mean);
-                        v.push(cs.stability.mean);
-                        v.push(cs.adaptive_reliance.mean);
-                    }
+    // Replicates run side by side, one thread each (a run's bytes do not depend on its thread
+    // count); each writes its own folder, so their order does not matter.
+    let runs_seen = std::sync::atomic::AtomicU64::new(0);
+    let replicate = |p: usize, si: usize| -> Result<(Vec<f64>, usize), StudyError> {
+        let s = seeds[si];
+        let per = &point_jobs[p];
+        let dir = replicate_dir(out, p, s);
+        let journal = dir.join("outputs.json");
+        let mut done_now = 0;
+        let v = if let Some(v) = read_journal(&journal, &outputs)? {
+            v
+        } else {
+            std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+            let mut v = Vec::with_capacity(outputs.len());
+            for (e, jobs) in exps.iter().zip(per) {
+                let mut jobs = jobs.clone();
+                for j in &mut jobs {
+                    j.exp.experiment.seed = s;
                 }
-                for c in &calcs {
-                    v.push(match c {
-                        DerivedCalc::Difference(a, b) => v[*a] - v[*b],
-                        DerivedCalc::Slope(idx, x) => {
-                            let y: Vec<f64> = idx.iter().map(|&i| v[i]).collect();
-                            slope(x, &y)
-                        }
-                    });
-                }
-                debug_assert_eq!(v.len(), outputs.len());
-                let j = ReplicateOutputs {
-                    outputs: outputs.clone(),
-                    values: v
+                let exp0 = &jobs[0].exp;
+                let mut ro = RunOptions::new(dir.join(&e.name));
+                ro.threads = 1;
+                ro.resume = true;
+                let was_complete = crl::results::Manifest::path(&ro.out).exists();
+                let summary = run_jobs(
+                    &exp0.experiment.name,
+                    s,
+                    &jobs,
+                    exp0.human_table().as_deref(),
+                    registry,
+                    &ro,
+                )?;
+                done_now += usize::from(!was_complete);
+                for (c, _) in &e.conditions {
+                    let cs = summary
+                        .conditions
                         .iter()
-                        .map(|x| x.is_finite().then(|| format!("{x}")))
-                        .collect(),
-                };
-                crl::run::write_all(
-                    &journal,
-                    serde_json::to_string_pretty(&j).map_err(other)?.as_bytes(),
-                )
-                .map_err(|e| io(&journal, e))?;
-                v
-            };
-            runs_seen += exps.len() as u64;
-            if let Some(h) = &opts.progress {
-                h(runs_seen, total_runs as u64);
+                        .find(|x| x.name == *c)
+                        .ok_or_else(|| {
+                            StudyError::Other(format!("{}: no condition {c}", dir.display()))
+                        })?;
+                    v.push(cs.efficiency.mean);
+                    v.push(cs.fairness.mean);
+                    v.push(cs.stability.mean);
+                    v.push(cs.adaptive_reliance.mean);
+                }
             }
-            at_seeds.push(v);
+            for c in &calcs {
+                v.push(match c {
+                    DerivedCalc::Difference(a, b) => v[*a] - v[*b],
+                    DerivedCalc::Slope(idx, x) => {
+                        let y: Vec<f64> = idx.iter().map(|&i| v[i]).collect();
+                        slope(x, &y)
+                    }
+                });
+            }
+            debug_assert_eq!(v.len(), outputs.len());
+            let j = ReplicateOutputs {
+                outputs: outputs.clone(),
+                values: v
+                    .iter()
+                    .map(|x| x.is_finite().then(|| format!("{x}")))
+                    .collect(),
+            };
+            crl::run::write_all(
+                &journal,
+                serde_json::to_string_pretty(&j).map_err(other)?.as_bytes(),
+            )
+            .map_err(|e| io(&journal, e))?;
+            v
+        };
+        let seen = runs_seen.fetch_add(exps.len() as u64, std::sync::atomic::Ordering::Relaxed)
+            + exps.len() as u64;
+        if let Some(h) = &opts.progress {
+            h(seen, total_runs as u64);
         }
-        values.push(at_seeds);
+        Ok((v, done_now))
+    };
+    let tasks: Vec<(usize, usize)> = (0..design.len())
+        .flat_map(|p| (0..seeds.len()).map(move |si| (p, si)))
+        .filter(|&(p, si)| in_shard(p * seeds.len() + si))
+        .collect();
+    let threads = if opts.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(other)?;
+    let results: Vec<Result<(Vec<f64>, usize), StudyError>> = pool.install(|| {
+        use rayon::prelude::*;
+        tasks.par_iter().map(|&(p, si)| replicate(p, si)).collect()
+    });
+    let mut done_now = 0usize;
+    // values[p][s] = outputs of point p at seed s (all of them when there is no shard)
+    let mut values: Vec<Vec<Vec<f64>>> = vec![Vec::with_capacity(seeds.len()); design.len()];
+    for (&(p, _), r) in tasks.iter().zip(results) {
+        let (v, d) = r?;
+        done_now += d;
+        values[p].push(v);
+    }
+    if args.shard.is_some() {
+        return Ok(shard_report(done_now, &started));
     }
 
     // Means over seeds, the tables, the indices, the figures.

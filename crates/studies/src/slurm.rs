@@ -160,6 +160,96 @@ echo "array job $ARRAY, merge job $MERGE"
     Ok(s)
 }
 
+/// Write `array.sbatch`, `merge.sbatch` and `submit.sh` into `opts.dir` for any sharded
+/// command: array task `$I` (1 ..= `opts.shards`) runs `array_command` (a shell command line
+/// that uses `$I`, already quoted), and the merge job, after the whole array, `merge_command`.
+pub fn write_command_scripts(
+    name: &str,
+    array_command: &str,
+    merge_command: &str,
+    opts: &SlurmOptions,
+) -> Result<SlurmScripts, StudyError> {
+    if opts.shards == 0 {
+        return Err(StudyError::Other("--shards 0: at least 1 shard".into()));
+    }
+    if opts.cpus == 0 {
+        return Err(StudyError::Other("--cpus 0: at least 1 CPU".into()));
+    }
+    check_time(&opts.time)?;
+    let io = |p: &Path| {
+        let p = p.to_owned();
+        move |e: std::io::Error| StudyError::Other(format!("{}: {e}", p.display()))
+    };
+    std::fs::create_dir_all(opts.dir.join("logs")).map_err(io(&opts.dir))?;
+    let dir = std::fs::canonicalize(&opts.dir).map_err(io(&opts.dir))?;
+    let d = dir.display().to_string();
+    let n = opts.shards;
+    let partition = opts
+        .partition
+        .as_ref()
+        .map(|p| format!("#SBATCH --partition={p}\n"))
+        .unwrap_or_default();
+    let array = format!(
+        r#"#!/bin/bash
+#SBATCH --job-name={name}-shards
+#SBATCH --array=1-{n}
+#SBATCH --cpus-per-task={cpus}
+#SBATCH --time={time}
+{partition}#SBATCH --output={d}/logs/shard-%a.out
+# One array task per shard: shard I of {n}. Work already done is kept, so submitting this
+# script again after a failure or a cancellation redoes only what is missing.
+set -euo pipefail
+I=${{SLURM_ARRAY_TASK_ID:?run this under sbatch}}
+exec {array_command}
+"#,
+        cpus = opts.cpus,
+        time = opts.time,
+    );
+    let merge = format!(
+        r#"#!/bin/bash
+#SBATCH --job-name={name}-merge
+#SBATCH --cpus-per-task={cpus}
+#SBATCH --time={time}
+{partition}#SBATCH --output={d}/logs/merge.out
+# After the whole array: join the {n} shards' work.
+set -euo pipefail
+exec {merge_command}
+"#,
+        cpus = opts.cpus,
+        time = opts.time,
+    );
+    let submit = format!(
+        r#"#!/bin/bash
+# Submit the shard array and the merge job that waits for all of it.
+set -euo pipefail
+ARRAY=$(sbatch --parsable {array})
+MERGE=$(sbatch --parsable --dependency=afterok:${{ARRAY%%;*}} {merge})
+echo "array job $ARRAY, merge job $MERGE"
+"#,
+        array = q(&format!("{d}/array.sbatch")),
+        merge = q(&format!("{d}/merge.sbatch")),
+    );
+    let s = SlurmScripts {
+        array: dir.join("array.sbatch"),
+        merge: dir.join("merge.sbatch"),
+        submit: dir.join("submit.sh"),
+    };
+    for (p, text) in [(&s.array, array), (&s.merge, merge), (&s.submit, submit)] {
+        std::fs::write(p, text).map_err(io(p))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o755)).map_err(io(p))?;
+        }
+    }
+    Ok(s)
+}
+
+/// Quote for a POSIX shell (`'...'`).
+pub fn shell_quote(s: &str) -> String {
+    q(s)
+}
+
 /// Submit the scripts with `sbatch`: the array, then the merge with `--dependency=afterok`.
 /// Returns (array job id, merge job id).
 pub fn submit(s: &SlurmScripts) -> Result<(String, String), StudyError> {

@@ -304,3 +304,39 @@ fn seeds_parse() {
         assert!(parse_seeds(bad).is_err(), "{bad}");
     }
 }
+
+#[test]
+fn shards_then_the_plain_command_give_the_bytes_of_one_study() {
+    let reg = Registry::builtin();
+    let (_, args, o) = setup("whole", TWO, "");
+    sensitivity(&args, &o, &reg).unwrap();
+    let (_, args2, o2) = setup("sharded", TWO, "");
+    let mut done = 0;
+    for i in 1..=4 {
+        let mut a = args2.clone();
+        a.shard = Some((i, 4));
+        let r = sensitivity(&a, &o2, &reg).unwrap();
+        assert!(
+            !o2.out.join("design.csv").exists(),
+            "a shard writes no results"
+        );
+        done += r.cost.runs_done_now;
+    }
+    assert_eq!(done, 6, "the shards cover every replicate once");
+    let r = sensitivity(&args2, &o2, &reg).unwrap();
+    assert_eq!(r.cost.runs_done_now, 0);
+    for f in ["design.csv", "replicates.csv", "indices.csv"] {
+        assert_eq!(read(&o.out.join(f)), read(&o2.out.join(f)), "{f}");
+    }
+    let mut f = o2.clone();
+    f.force = true;
+    let mut a = args2.clone();
+    a.shard = Some((1, 2));
+    assert!(sensitivity(&a, &f, &reg).is_err(), "--force with --shard");
+    assert!(crl_studies::sensitivity::parse_shard("0/2").is_err());
+    assert!(crl_studies::sensitivity::parse_shard("3/2").is_err());
+    assert_eq!(
+        crl_studies::sensitivity::parse_shard("2/3").unwrap(),
+        (2, 3)
+    );
+}
