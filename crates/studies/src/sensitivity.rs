@@ -725,6 +725,15 @@ pub fn sensitivity(
                 let mut ro = RunOptions::new(dir.join(&e.name));
                 ro.threads = 1;
                 ro.resume = true;
+                // A run killed while finishing (after `summary.json`, before its checkpoint is
+                // removed) is refused by `--resume`; it is redone from nothing instead, which
+                // gives the same bytes.
+                if crl::results::Checkpoint::path(&ro.out).exists()
+                    && (crl::results::Manifest::path(&ro.out).exists()
+                        || ro.out.join("summary.json").exists())
+                {
+                    std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
+                }
                 let was_complete = crl::results::Manifest::path(&ro.out).exists();
                 let summary = run_jobs(
                     &exp0.experiment.name,

@@ -142,6 +142,15 @@ fn an_interrupted_study_carries_on_with_the_same_bytes() {
     assert_eq!(r.cost.runs_done_now, 1);
     let after: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
     assert_eq!(before, after);
+    // As if killed while a run was finishing: its summary and manifest written, its checkpoint
+    // not yet removed (which `--resume` refuses). That run is redone.
+    std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
+    std::fs::remove_file(p4.join("outputs.json")).unwrap();
+    std::fs::write(p4.join("ablation/checkpoint.json"), "{}").unwrap();
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(r.cost.runs_done_now, 1);
+    let after: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
+    assert_eq!(before, after);
     // Another design on an unfinished study is refused; --force starts over.
     std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
     let mut other = args.clone();
