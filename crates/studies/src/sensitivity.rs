@@ -798,14 +798,37 @@ pub fn sensitivity(
     } else {
         opts.threads
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(other)?;
-    let results: Vec<Result<(Vec<f64>, usize), StudyError>> = pool.install(|| {
-        use rayon::prelude::*;
-        tasks.par_iter().map(|&(p, si)| replicate(p, si)).collect()
+    // Plain threads, each taking the next replicate when done with one, so that at most
+    // `threads` replicates are under way at any time (the runner's own pool is not nested in
+    // ours).
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<(Vec<f64>, usize), StudyError>>>> =
+        tasks.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|sc| {
+        for _ in 0..threads.min(tasks.len()) {
+            sc.spawn(|| {
+                loop {
+                    let t = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&(p, si)) = tasks.get(t) else { break };
+                    let r = replicate(p, si);
+                    let failed = r.is_err();
+                    *slots[t].lock().expect("no panic holds it") = Some(r);
+                    if failed {
+                        // Stop handing out work; the others finish the replicate they hold.
+                        next.store(tasks.len(), std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
+            });
+        }
     });
+    let results: Vec<Result<(Vec<f64>, usize), StudyError>> = slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .expect("no panic holds it")
+                .unwrap_or_else(|| Err(StudyError::Other("stopped after an error".into())))
+        })
+        .collect();
     let mut done_now = 0usize;
     // values[p][s] = outputs of point p at seed s (all of them when there is no shard)
     let mut values: Vec<Vec<Vec<f64>>> = vec![Vec::with_capacity(seeds.len()); design.len()];
