@@ -802,7 +802,8 @@ pub fn sensitivity(
     // `threads` replicates are under way at any time (the runner's own pool is not nested in
     // ours).
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<(Vec<f64>, usize), StudyError>>>> =
+    type Outcome = Result<(Vec<f64>, usize), StudyError>;
+    let slots: Vec<std::sync::Mutex<Option<Outcome>>> =
         tasks.iter().map(|_| std::sync::Mutex::new(None)).collect();
     std::thread::scope(|sc| {
         for _ in 0..threads.min(tasks.len()) {
@@ -821,7 +822,7 @@ pub fn sensitivity(
             });
         }
     });
-    let results: Vec<Result<(Vec<f64>, usize), StudyError>> = slots
+    let results: Vec<Outcome> = slots
         .into_iter()
         .map(|m| {
             m.into_inner()

@@ -179,14 +179,15 @@ fn replicate_seeds_are_averaged() {
     assert_eq!(rep[0][..3], ["point", "seed", "reactive.avoid.k"]);
     let c = 2; // ablation/high-crl/efficiency in design.csv (point, factor, first output)
     assert_eq!(d[0][c], "ablation/high-crl/efficiency");
-    for p in 1..=4 {
+    assert_eq!(d.len(), 5);
+    for row in &d[1..] {
         let at: Vec<f64> = rep[1..]
             .iter()
-            .filter(|r| r[0] == p.to_string())
+            .filter(|r| r[0] == row[0])
             .map(|r| r[c + 1].parse().unwrap())
             .collect();
         assert_eq!(at.len(), 2);
-        let m: f64 = d[p][c].parse().unwrap();
+        let m: f64 = row[c].parse().unwrap();
         assert!((m - (at[0] + at[1]) / 2.0).abs() < 1e-12);
     }
     // Seed 2 is a different run from seed 1.
