@@ -214,14 +214,8 @@ pub(crate) fn run(c: &SensitivityCli) -> ExitCode {
             ExitCode::SUCCESS
         }
         Ok(r) => {
-            let derived: Vec<String> = r
-                .outputs
-                .iter()
-                .filter(|o| o.split('/').count() != 3)
-                .cloned()
-                .collect();
-            if !derived.is_empty() {
-                print!("{}", ranking_table(&r, &derived));
+            if !r.derived.is_empty() {
+                print!("{}", ranking_table(&r, &r.derived));
             }
             println!(
                 "{} design points x {} seeds: {} runs ({} now), {} dyad-runs, {:.1} s",

@@ -266,6 +266,8 @@ pub struct StudyReport {
     pub factors: Vec<String>,
     /// Output names.
     pub outputs: Vec<String>,
+    /// The derived outputs' names (the last of `outputs`).
+    pub derived: Vec<String>,
     /// Replicate seeds.
     pub seeds: Vec<u64>,
     /// The cost.
@@ -680,6 +682,7 @@ pub fn sensitivity(
         method: method.clone(),
         factors: design.factors.iter().map(|f| f.name.clone()).collect(),
         outputs: outputs.clone(),
+        derived: spec.derived.iter().map(|d| d.name.clone()).collect(),
         seeds: seeds.clone(),
         cost: Cost {
             points: design.len(),
@@ -872,6 +875,7 @@ pub fn sensitivity(
         method,
         factors: design.factors.iter().map(|f| f.name.clone()).collect(),
         outputs,
+        derived: spec.derived.iter().map(|d| d.name.clone()).collect(),
         seeds: seeds.clone(),
         cost: Cost {
             points: design.len(),

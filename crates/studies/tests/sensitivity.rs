@@ -63,6 +63,13 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
     );
     assert_eq!(r.cost.dyad_runs, 6 * 6 * 2);
     assert_eq!(r.outputs.len(), 6 * 4 + 1);
+    assert_eq!(r.derived, ["crl-minus-reactive"]);
+    let t = crl_studies::sensitivity::ranking_table(&r, &r.derived);
+    assert!(
+        t.starts_with("crl-minus-reactive: reactive.avoid.k "),
+        "{t}"
+    );
+    assert_eq!(t.lines().count(), 1);
     let design = csv(&o.out.join("design.csv"));
     assert_eq!(design.len(), 7);
     assert_eq!(
