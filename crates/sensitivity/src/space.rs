@@ -130,6 +130,9 @@ impl Factor {
         let u = u.clamp(0.0, 1.0);
         match &self.scale {
             Scale::Linear { lo, hi } => Value::Num(lo + u * (hi - lo)),
+            // The ends exactly (exp(ln hi) may miss hi by a rounding).
+            Scale::Log { lo, .. } if u == 0.0 => Value::Num(*lo),
+            Scale::Log { hi, .. } if u == 1.0 => Value::Num(*hi),
             Scale::Log { lo, hi } => Value::Num((lo.ln() + u * (hi.ln() - lo.ln())).exp()),
             Scale::Discrete(v) => {
                 let i = ((u * v.len() as f64) as usize).min(v.len() - 1);
@@ -194,6 +197,9 @@ mod tests {
         // ln-uniform: u = 1/2 is the geometric mean.
         assert!((g.value(0.5).num().unwrap() - 4.0).abs() < 1e-12);
         assert!((g.value(0.25).num().unwrap() - 2.0).abs() < 1e-12);
+        assert_eq!(g.value(1.0), Value::Num(16.0));
+        assert_eq!(Factor::log("e", 2.0, 8.0).value(1.0), Value::Num(8.0));
+        assert_eq!(g.value(0.0), Value::Num(1.0));
         let d = Factor::discrete("c", vec!["x", "y", "z"]);
         assert_eq!(d.value(0.0).text(), "x");
         assert_eq!(d.value(0.3333).text(), "x");
