@@ -668,6 +668,18 @@ impl Experiment {
         self.humans.as_ref().map(|h| self.base_dir.join(&h.table))
     }
 
+    /// One job's resolved configuration (as a manifest stores it), read without the checks
+    /// that look across conditions: it holds its own condition only, so a `baseline` names
+    /// another job's condition. The caller validates the jobs' conditions together.
+    pub fn from_resolved(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let mut exp: Experiment = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            file: path.to_owned(),
+            message: clip_lines(e.to_string().trim_end()),
+        })?;
+        exp.reactive.fill();
+        Ok(exp)
+    }
+
     /// As [`Experiment::load`] for text already read; `path` names it in messages.
     pub fn from_str_at(text: &str, path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let parse_err = |e: toml::de::Error| ConfigError::Parse {
@@ -2189,7 +2201,14 @@ dyads = 50
         let mut n = 0;
         for f in std::fs::read_dir(&dir).unwrap() {
             let p = f.unwrap().path();
-            if p.extension().is_some_and(|e| e == "toml") {
+            // A study's design file (`[study]`, e.g. sensitivity.toml) is not an experiment.
+            let is_study = || {
+                std::fs::read_to_string(&p)
+                    .ok()
+                    .and_then(|t| t.parse::<toml::Table>().ok())
+                    .is_some_and(|t| t.contains_key("study"))
+            };
+            if p.extension().is_some_and(|e| e == "toml") && !is_study() {
                 Experiment::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
                 n += 1;
             }

@@ -260,11 +260,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 return Err("--batch 0: at least 1 dyad per batch".into());
             }
             if u32::try_from(batch).is_err() {
-                return Err(format!(
-                    "--batch {batch}: at most {} dyads per batch",
-                    u32::MAX
-                )
-                .into());
+                return Err(
+                    format!("--batch {batch}: at most {} dyads per batch", u32::MAX).into(),
+                );
             }
             opts.batch = batch;
             if let Some(sh) = shard {

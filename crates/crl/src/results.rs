@@ -461,11 +461,13 @@ impl Manifest {
     /// The jobs the manifest describes.
     pub fn jobs(&self, dir: &Path) -> Result<Vec<Job>, RunError> {
         let p = Self::path(dir);
-        self.resolved_config
+        // Each job's configuration holds its own condition only, so a `baseline` names a
+        // condition of another job: each is read on its own, and validated with all conditions.
+        let jobs = self
+            .resolved_config
             .iter()
             .map(|t| {
-                let exp =
-                    Experiment::from_str_at(t, &p, &[]).map_err(|e| bad(&p, e.to_string()))?;
+                let exp = Experiment::from_resolved(t, &p).map_err(|e| bad(&p, e.to_string()))?;
                 let cond = exp
                     .conditions
                     .first()
@@ -473,7 +475,13 @@ impl Manifest {
                     .ok_or_else(|| bad(&p, "a job without a condition"))?;
                 Ok(Job { exp, cond })
             })
-            .collect()
+            .collect::<Result<Vec<Job>, RunError>>()?;
+        if let Some(first) = jobs.first() {
+            let mut all = first.exp.clone();
+            all.conditions = jobs.iter().map(|j| j.cond.clone()).collect();
+            all.validate(&p).map_err(|e| bad(&p, e.to_string()))?;
+        }
+        Ok(jobs)
     }
 }
 

@@ -22,8 +22,8 @@
 //! scale = "log"             # or "linear" (the default)
 //!
 //! [[factor]]
-//! key = "reactive.preset"
-//! values = ["ref-2017", "paper-linear"]
+//! key = "body.drive"
+//! values = ["settled", "damped"]
 //!
 //! [[derived]]
 //! name = "ablation/high-crl-minus-reactive-only/efficiency"
