@@ -326,18 +326,24 @@ fn main() -> ExitCode {
         Task::Paper(c) => {
             let o = options("paper", c, false);
             crl_studies::paper(&experiments, &o, &registry)
-                .map(|s| (s, o.out, "paper.svg, topview.svg"))
+                .map(|s| (s, o.out, "paper.svg, topview.svg, their PNGs"))
         }
         Task::Ablate(c) => {
             let o = options("ablate", c, false);
-            crl_studies::ablate(&experiments, &o, &registry).map(|s| (s, o.out, "ablation.svg"))
+            crl_studies::ablate(&experiments, &o, &registry)
+                .map(|s| (s, o.out, "ablation.svg, ablation.png"))
         }
         Task::Sweep(c) => {
             let grid = c.set.iter().any(|s| s.contains(','));
             let o = options("sweep", c, grid);
             let g: Vec<String> = if grid { c.set.clone() } else { Vec::new() };
-            crl_studies::sweep(&experiments, &o, &g, &registry)
-                .map(|s| (s, o.out, "sweep.svg, reliance_by_round.csv"))
+            crl_studies::sweep(&experiments, &o, &g, &registry).map(|s| {
+                (
+                    s,
+                    o.out,
+                    "sweep.svg, learning.svg, their PNGs, reliance_by_round.csv",
+                )
+            })
         }
         Task::Conventions {
             common,
@@ -351,7 +357,7 @@ fn main() -> ExitCode {
                 chosen.clone()
             };
             crl_studies::conventions(&experiments, &o, condition, &d, &registry)
-                .map(|s| (s, o.out, "conventions.svg, replay-*.html"))
+                .map(|s| (s, o.out, "conventions.svg, conventions.png, replay-*.html"))
         }
         Task::Bench { .. } => Err(crl_studies::StudyError::Other(
             "bench runs before this".into(),

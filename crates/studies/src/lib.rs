@@ -19,7 +19,7 @@ pub mod bench;
 pub mod figures;
 pub mod slurm;
 
-use figures::{ConventionRow, SweepPoint, TopView};
+use figures::{ConventionRow, LearningCurve, SweepPoint, TopView};
 
 /// What can go wrong in a study.
 #[derive(Debug, thiserror::Error)]
@@ -214,8 +214,9 @@ pub fn grid_points(axes: &[GridAxis]) -> Vec<Vec<String>> {
 
 /// The payoff sweep: `sweep.toml`, or with `grid` the 4-1 condition at every point of a
 /// parameter grid instead of the payoff ratios. Writes the run's outputs,
-/// `reliance_by_round.csv` (the learning curve per condition), `grid.csv` (grid only) and
-/// `sweep.svg` (figure c).
+/// `reliance_by_round.csv` (the learning curve per condition) with its figure `learning.svg`,
+/// `grid.csv` (grid only) and `sweep.svg` (figure c): with a grid, x is the first factor and
+/// there is one line per combination of the other factors' values. Every figure also as PNG.
 pub fn sweep(
     experiments: &Path,
     opts: &StudyOptions,
@@ -233,6 +234,7 @@ pub fn sweep(
             .map(|c| SweepPoint {
                 label: format!("{}-{}", c.payoff.high, c.payoff.low),
                 x: c.payoff.high / c.payoff.low,
+                series: None,
                 summary: c.clone(),
             })
             .collect();
@@ -283,30 +285,60 @@ pub fn sweep(
         }
         crl::run::write_all(&opts.out.join("grid.csv"), g.as_bytes())
             .map_err(|e| StudyError::Other(e.to_string()))?;
+        // The grid's points run through the first factor slowest: point i has the first factor's
+        // value i / rest and the other factors' values i % rest, one line per the latter.
+        let rest: usize = axes[1..].iter().map(|a| a.values.len()).product();
         let points: Vec<SweepPoint> = summary
             .conditions
             .iter()
-            .zip(&labels)
+            .zip(grid_points(&axes))
             .enumerate()
-            .map(|(i, (c, l))| SweepPoint {
-                label: l.clone(),
-                x: i as f64,
+            .map(|(i, (c, point))| SweepPoint {
+                label: axes[0].values[i / rest].clone(),
+                x: (i / rest) as f64,
+                series: (axes.len() > 1).then(|| point[1..].join(" ")),
                 summary: c.clone(),
             })
             .collect();
-        let keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
         (
             summary,
             points,
             false,
-            format!("grid point ({})", keys.join(", ")),
+            axes[0].key.clone(),
             format!(
                 "Parameter sweep at {}-{}, dynamic CRL, mean ± SE — seed {}",
                 template.payoff.high, template.payoff.low, base.experiment.seed
             ),
         )
     };
-    write_learning_curve(&opts.out)?;
+    let curves = write_learning_curve(&opts.out)?;
+    let label_of = |name: &str| {
+        summary
+            .conditions
+            .iter()
+            .zip(&points)
+            .find(|(c, _)| c.name == name)
+            .map(|(c, p)| match axes.first() {
+                None => format!("payoff {}-{}", c.payoff.high, c.payoff.low),
+                Some(a) => match &p.series {
+                    Some(s) => format!("{}={} {s}", a.key, p.label),
+                    None => format!("{}={}", a.key, p.label),
+                },
+            })
+            .unwrap_or_else(|| name.to_string())
+    };
+    let curves: Vec<LearningCurve> = curves
+        .into_iter()
+        .map(|(name, rounds)| LearningCurve {
+            label: label_of(&name),
+            rounds,
+        })
+        .collect();
+    figures::learning_figure(
+        &curves,
+        &format!("Learning curve: {title}"),
+        &opts.out.join("learning.svg"),
+    )?;
     figures::sweep_figure(&points, log2, &x_desc, &title, &opts.out.join("sweep.svg"))?;
     Ok(summary)
 }
@@ -430,8 +462,10 @@ pub fn read_rounds(path: &Path, condition: &str, dyad: u32) -> Result<Vec<RoundC
 }
 
 /// `reliance_by_round.csv`: per condition and round, the fraction of agents whose action was
-/// go-high or go-low (mean ± SE over agents, population SE), from `rounds.csv`.
-pub fn write_learning_curve(out: &Path) -> Result<(), StudyError> {
+/// go-high or go-low (mean ± SE over agents, population SE), from `rounds.csv`. Returns what it
+/// wrote: per condition (first-seen order) its rounds with their mean and SE.
+#[allow(clippy::type_complexity)]
+pub fn write_learning_curve(out: &Path) -> Result<Vec<(String, Vec<(u32, MeanSe)>)>, StudyError> {
     let path = out.join("rounds.csv");
     let mut r = csv::Reader::from_path(&path).map_err(csv_err(&path))?;
     // (condition, round) -> values, in first-seen condition order.
@@ -456,12 +490,16 @@ pub fn write_learning_curve(out: &Path) -> Result<(), StudyError> {
         }
     }
     let mut s = String::from("condition,round,reliance_mean,reliance_se,agents\n");
+    let mut curves: Vec<(String, Vec<(u32, MeanSe)>)> =
+        order.iter().map(|c| (c.clone(), Vec::new())).collect();
     for ((ci, round), v) in &acc {
         let m = MeanSe::of(v);
         s += &format!("{},{round},{},{},{}\n", order[*ci], m.mean, m.se, m.n);
+        curves[*ci].1.push((*round, m));
     }
     crl::run::write_all(&out.join("reliance_by_round.csv"), s.as_bytes())
-        .map_err(|e| StudyError::Other(e.to_string()))
+        .map_err(|e| StudyError::Other(e.to_string()))?;
+    Ok(curves)
 }
 
 /// Read one round of a trajectory file into a [`TopView`].

@@ -20,6 +20,9 @@ fn opts(name: &str) -> StudyOptions {
 fn svg(path: &Path, must: &[&str]) {
     let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert!(s.starts_with("<svg"), "{}", path.display());
+    let png = std::fs::read(path.with_extension("png"))
+        .unwrap_or_else(|e| panic!("{}: no PNG beside it: {e}", path.display()));
+    assert!(png.starts_with(b"\x89PNG"), "{}", path.display());
     for m in must {
         assert!(s.contains(m), "{}: `{m}` missing", path.display());
     }
@@ -38,8 +41,10 @@ fn paper_study_writes_results_and_figures() {
         &o.out.join("paper.svg"),
         &[
             "efficiency, high stakes (4-1)",
-            "human dynamic",
+            "human, dynamic",
+            "model, ballistic",
             "stability: surprisal (bits",
+            "two-sided Mann-Whitney U test",
         ],
     );
     svg(
@@ -92,6 +97,8 @@ fn ablation_compares_each_ablation_with_crl() {
         &[
             "reactive-only (adaptive layer off)",
             "adaptive reliance, high stakes (4-1)",
+            "reactive layer only",
+            "two-sided Mann-Whitney U test",
         ],
     );
     let _ = std::fs::remove_dir_all(&o.out);
@@ -128,6 +135,10 @@ fn payoff_sweep_and_parameter_grid() {
             "2/3: a fresh learner",
         ],
     );
+    svg(
+        &o.out.join("learning.svg"),
+        &["Learning curve", "payoff 32-1", "round"],
+    );
     let g = opts("grid");
     let s = crl_studies::sweep(
         &experiments(),
@@ -142,9 +153,18 @@ fn payoff_sweep_and_parameter_grid() {
         grid.contains("grid-04,\"reactive.avoid.k=4 body.dt=0.001\""),
         "{grid}"
     );
+    // x is the first factor, one line per value of the second.
     svg(
         &g.out.join("sweep.svg"),
-        &["reactive.avoid.k=2 body.dt=0.002"],
+        &[
+            "reactive.avoid.k",
+            "body.dt=0.002 (mean",
+            "body.dt=0.001 (mean",
+        ],
+    );
+    svg(
+        &g.out.join("learning.svg"),
+        &["reactive.avoid.k=4 body.dt=0.001"],
     );
     let bad = crl_studies::sweep(
         &experiments(),

@@ -1,7 +1,9 @@
 // Drives a generated replay page in headless Chromium (playwright-core) and checks it against
 // the run's own files: after "next round" and "end of round" the drawn agent positions equal the
 // recorded trajectory's last step of that round, the shown outcome equals rounds.csv, and the
-// page made no network request. Usage: node replay_check.mjs RESULTS_DIR CONDITION DYAD PAGE
+// page made no network request; every recorded position of both bodies is drawn on the canvas,
+// also on a copy of the page whose player 2 ends a round far outside the arena; the wheel, Z / X,
+// dragging and "fit view" zoom, pan and reset the view. Usage: node replay_check.mjs RESULTS_DIR CONDITION DYAD PAGE
 import { chromium } from "playwright-core";
 import fs from "node:fs";
 import path from "node:path";
@@ -76,6 +78,69 @@ await p.waitForTimeout(400);
 await p.keyboard.press(" ");
 const played = await p.evaluate(() => window.crl.lastDrawn.step);
 if (!(played > 0)) fail("play did not advance");
+
+// Every recorded step of both bodies lies on the canvas in the fitted view.
+async function allOnCanvas(pg, how) {
+  const off = await pg.evaluate(() => {
+    const c = document.getElementById("arena"), bad = [];
+    for (const r of window.crl.data.rounds) for (const st of r.steps) for (let a = 0; a < 2; a++) {
+      const [u, v] = window.crl.px(st[4 * a], st[4 * a + 1]);
+      if (!(u >= 0 && u <= c.width && v >= 0 && v <= c.height)) bad.push([r.round, st[8], a + 1, st[4 * a], st[4 * a + 1], u, v]);
+    }
+    return bad;
+  });
+  if (off.length) fail(`${how}: ${off.length} positions off the canvas, first (round, step, player, x, y, u, v) = ${off[0]}`);
+  console.log(`ok: ${how}: every recorded position is on the canvas`);
+}
+await allOnCanvas(p, "fitted view");
+// The view: Z zooms in about the centre, X back out, the wheel zooms, a drag pans by the drag,
+// 0 and the "fit view" button restore the fitted view.
+const view = () => p.evaluate(() => ({ ...window.crl.view }));
+const fitted = await view();
+await p.keyboard.press("z");
+let v = await view();
+if (!(Math.abs(v.scale / fitted.scale - 1.25) < 1e-9)) fail(`Z: scale ${v.scale}, expected 1.25 x ${fitted.scale}`);
+await p.keyboard.press("x");
+v = await view();
+if (!(Math.abs(v.scale / fitted.scale - 1) < 1e-9)) fail(`X after Z: scale ${v.scale}, expected ${fitted.scale}`);
+const box = await p.locator("#arena").boundingBox();
+await p.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+await p.mouse.wheel(0, -300);
+await p.waitForTimeout(100);
+v = await view();
+if (!(v.scale > fitted.scale)) fail(`wheel up did not zoom in: scale ${v.scale} vs ${fitted.scale}`);
+await p.keyboard.press("0");
+await p.mouse.move(box.x + 100, box.y + 100);
+await p.mouse.down();
+await p.mouse.move(box.x + 160, box.y + 140, { steps: 4 });
+await p.mouse.up();
+v = await view();
+const k = box.width / 640;
+const [ex, ey] = [fitted.cx - 60 / k / fitted.scale, fitted.cy + 40 / k / fitted.scale];
+if (Math.abs(v.cx - ex) > 1e-6 || Math.abs(v.cy - ey) > 1e-6) fail(`drag by (60, 40) px: centre (${v.cx}, ${v.cy}), expected (${ex}, ${ey})`);
+await p.click("#fit");
+v = await view();
+if (Math.abs(v.cx - fitted.cx) > 1e-9 || Math.abs(v.cy - fitted.cy) > 1e-9 || Math.abs(v.scale - fitted.scale) > 1e-9) fail("fit view did not restore the fitted view");
+console.log("ok: zoom (Z, X, wheel), pan (drag) and fit view");
+
+// A copy of the page whose player 2 ends the last round at y = -40: the fitted view holds it.
+const html = fs.readFileSync(page, "utf8");
+const m = html.match(/(<script id="crl-data" type="application\/json">)([\s\S]*?)(<\/script>)/);
+if (!m) fail("no data block in the page");
+const data = JSON.parse(m[2]);
+const lr = data.rounds[data.rounds.length - 1].steps;
+lr[lr.length - 1][4] = 25.0;
+lr[lr.length - 1][5] = -40.0;
+const far = path.join(path.dirname(path.resolve(page)), "replay-far.html");
+fs.writeFileSync(far, html.replace(m[0], () => m[1] + JSON.stringify(data).replace(/</g, "\\u003c") + m[3]));
+const p2 = await ctx.newPage();
+p2.on("pageerror", (e) => errors.push(String(e)));
+await p2.goto("file://" + far);
+await p2.click(`#timeline div[data-round="${data.rounds[data.rounds.length - 1].round}"]`);
+await p2.keyboard.press("End");
+const farDrawn = await p2.evaluate(() => window.crl.lastDrawn.agents[1]);
+if (farDrawn.world[1] !== -40) fail(`far page: player 2 drawn at ${farDrawn.world}, expected y = -40`);
+await allOnCanvas(p2, "a path far out (player 2 at (25, -40))");
 await browser.close();
 if (errors.length) fail("page errors: " + errors.join("; "));
 if (requests.length) fail("the page made network requests: " + requests.join(", "));
