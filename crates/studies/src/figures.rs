@@ -179,7 +179,7 @@ fn bar_panel(
                 m.stars.to_string(),
                 (
                     (a + b) / 2.0 - 0.04 * m.stars.len() as f64,
-                    m.y + 0.1 * tick,
+                    m.y + 2.2 * tick, // text hangs below its anchor: one text height up
                 ),
                 ("sans-serif", 12),
             )))
@@ -889,12 +889,28 @@ pub fn learning_figure(
         .max()
         .unwrap_or(1)
         .max(1) as f64;
+    // y: the bands and the 2/3 line, widened to whole tenths within 0..1.
+    let (lo, hi) = curves
+        .iter()
+        .flat_map(|c| c.rounds.iter().map(|r| r.1))
+        .filter(|m| m.mean.is_finite())
+        .map(|m| {
+            let se = if m.se.is_finite() { m.se } else { 0.0 };
+            (m.mean - se, m.mean + se)
+        })
+        .fold((2.0f64 / 3.0, 2.0f64 / 3.0), |(a, b), (l, h)| {
+            (a.min(l), b.max(h))
+        });
+    let (y0, y1) = (
+        ((lo * 10.0).floor() / 10.0).max(0.0),
+        ((hi * 10.0).ceil() / 10.0).min(1.0),
+    );
     let mut c = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 17))
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.5f64..n + 0.5, 0f64..1.05)
+        .build_cartesian_2d(0.5f64..n + 0.5, y0..y1.max(y0 + 0.1))
         .fig(path)?;
     c.configure_mesh()
         .max_light_lines(0)
