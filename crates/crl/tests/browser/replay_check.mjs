@@ -79,14 +79,15 @@ await p.keyboard.press(" ");
 const played = await p.evaluate(() => window.crl.lastDrawn.step);
 if (!(played > 0)) fail("play did not advance");
 
-// Every recorded step of both bodies lies on the canvas in the fitted view.
+// Every recorded step of both bodies lies on the canvas in each round's fitted view.
 async function allOnCanvas(pg, how) {
   const off = await pg.evaluate(() => {
     const c = document.getElementById("arena"), bad = [];
-    for (const r of window.crl.data.rounds) for (const st of r.steps) for (let a = 0; a < 2; a++) {
+    window.crl.data.rounds.forEach((r, i) => { window.crl.setRound(i); for (const st of r.steps) for (let a = 0; a < 2; a++) {
       const [u, v] = window.crl.px(st[4 * a], st[4 * a + 1]);
       if (!(u >= 0 && u <= c.width && v >= 0 && v <= c.height)) bad.push([r.round, st[8], a + 1, st[4 * a], st[4 * a + 1], u, v]);
-    }
+    } });
+    window.crl.setRound(0);
     return bad;
   });
   if (off.length) fail(`${how}: ${off.length} positions off the canvas, first (round, step, player, x, y, u, v) = ${off[0]}`);
@@ -96,6 +97,7 @@ await allOnCanvas(p, "fitted view");
 // The view: Z zooms in about the centre, X back out, the wheel zooms, a drag pans by the drag,
 // 0 and the "fit view" button restore the fitted view.
 const view = () => p.evaluate(() => ({ ...window.crl.view }));
+await p.keyboard.press("Home");
 const fitted = await view();
 await p.keyboard.press("z");
 let v = await view();
