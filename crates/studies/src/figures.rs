@@ -975,6 +975,12 @@ mod tests {
         d.join(name)
     }
 
+    /// Remove a figure written by a test and its PNG.
+    fn remove(svg: &Path) {
+        let _ = std::fs::remove_file(svg);
+        let _ = std::fs::remove_file(svg.with_extension("png"));
+    }
+
     /// Width and height from a PNG's IHDR chunk.
     fn png_size(path: &Path) -> (u32, u32) {
         let b = std::fs::read(path).unwrap();
@@ -1042,6 +1048,7 @@ mod tests {
         let svg = tmp("far.svg");
         top_view(&v, &svg).unwrap();
         assert_eq!(png_size(&svg.with_extension("png")), (1800, 1520));
+        remove(&svg);
     }
 
     #[test]
@@ -1069,6 +1076,7 @@ mod tests {
             assert!(!t.contains('.'), "round tick {t}");
         }
         assert_eq!(png_size(&path.with_extension("png")), (2200, 2 * 370));
+        remove(&path);
     }
 
     fn point(x: f64, series: Option<&str>) -> SweepPoint {
@@ -1138,6 +1146,7 @@ mod tests {
         assert_eq!(count("a-second"), 4, "one tick per panel: {t:?}");
         assert_eq!(count("b=4 (mean ± SE)"), 4, "{t:?}");
         assert_eq!(png_size(&path.with_extension("png")), (2400, 1720));
+        remove(&path);
     }
 
     fn bar(condition: &str, mean: f64) -> Bar {
