@@ -1,4 +1,4 @@
-//! The adaptive layer of CRL (SPEC section 5): learning across rounds which spot to go for.
+//! The adaptive layer of CRL (the paper's methods, Adaptive Layer): learning across rounds which spot to go for.
 //!
 //! Key types: the [`Learner`] trait (choose an action for a state with an injected RNG, learn from
 //! a [`Transition`], expose the policy and values), the paper's [`ActorCritic`], and alternatives
@@ -130,7 +130,7 @@ pub fn sample(p: &[f64; 3], rng: &mut SimRng) -> Action {
     Action::from_index(last)
 }
 
-/// Constants of the actor-critic (SPEC section 5, the paper's values).
+/// Constants of the actor-critic (the paper's values).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActorCriticParams {

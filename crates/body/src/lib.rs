@@ -6,7 +6,7 @@
 //! [`SensorParams`] with [`sense`] producing a [`Percept`], and [`resolve_contact`].
 //!
 //! This crate knows nothing of reward spots as game objects, payoffs, behaviours or learning: a
-//! sensor sees an emitter position, a wheel sees a command. See SPEC section 2.
+//! sensor sees an emitter position, a wheel sees a command. See docs/model.md, section 2.
 
 use glam::DVec2;
 use rand::Rng;
@@ -124,7 +124,7 @@ pub struct SensorPair {
     pub right: f64,
 }
 
-/// The six proximity sensors of SPEC section 2.
+/// The six proximity sensors of the 2017 simulator (docs/model.md, section 2).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Percept {
     /// High-spot sensors `s^H`.

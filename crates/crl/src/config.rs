@@ -1,4 +1,4 @@
-//! The experiment file: every parameter of SPEC with its default, parsed at the edge, validated,
+//! The experiment file: every parameter of the model with its default (docs/model.md), parsed at the edge, validated,
 //! and resolved into the typed parameter structs of the layer crates.
 //!
 //! Only this module reads TOML. Unknown keys are refused (with toml's line and column), every
@@ -540,7 +540,7 @@ impl Default for RoundsSection {
     }
 }
 
-/// The model a condition runs (SPEC section 6).
+/// The model a condition runs (the paper's 2 x 2 design and ablation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Model {

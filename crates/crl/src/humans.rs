@@ -1,5 +1,5 @@
 //! The human benchmark: Hawkins & Goldstone (2016), imported from their per-tick CSV files
-//! (SPEC section 9) into the same per-round records the simulator writes, so that the very same
+//! (github hawkrobe/socialConventions) into the same per-round records the simulator writes, so that the very same
 //! metrics code scores both.
 //!
 //! Two entry points: [`import_dir`] reads the raw data folder (`{high,low}_conflict_{ballistic,

@@ -1,4 +1,4 @@
-//! Scenario tests of the composed model against its definition (SPEC sections 1-6).
+//! Scenario tests of the composed model against its definition (docs/model.md).
 
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! The rules of the embodied Battle of the Exes (SPEC section 1): two reward spots at fixed
+//! The rules of the embodied Battle of the Exes (the paper's methods and the 2017 simulator): two reward spots at fixed
 //! locations, the random draw of which one is high each round, when a round ends (a reach), who
 //! gets what (payoffs, ties within the tie radius), and what a timeout means.
 //!
@@ -73,7 +73,7 @@ pub struct Payoffs {
     pub low: f64,
 }
 
-/// Arena geometry (SPEC section 1, all [ref-2017]).
+/// Arena geometry (all [ref-2017]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Arena {
     /// Centre of the top spot. Default (0, 5.2).
@@ -219,7 +219,7 @@ impl Resolution {
         self.high_winner.is_none()
     }
 
-    /// The player who took the top spot, `None` in a tie (the direction encoding, SPEC 7).
+    /// The player who took the top spot, `None` in a tie (the direction encoding of Hawkins & Goldstone).
     pub fn top_taker(&self) -> Option<usize> {
         self.spots.iter().position(|s| *s == Some(Location::Top))
     }

@@ -1,4 +1,4 @@
-//! The inhibitor bridge of CRL (SPEC section 4): the one place where the adaptive layer touches
+//! The inhibitor bridge of CRL (the paper's methods): the one place where the adaptive layer touches
 //! the reactive layer. An [`Inhibitor`] turns the round's [`Action`] into an [`Inhibition`].
 //!
 //! [`PaperBridge`] is the paper's mapping; `()` is the no-op bridge that inhibits nothing, so a

@@ -1,4 +1,4 @@
-//! Rank tests for comparing conditions (SPEC section 8), computed as scipy computes them so that
+//! Rank tests for comparing conditions (as in Hawkins & Goldstone's analysis), computed as scipy computes them so that
 //! numbers match the usual analysis scripts.
 //!
 //! - [`kruskal_wallis`]: H with the tie correction, p from chi-squared with `groups - 1` degrees

@@ -1,4 +1,4 @@
-//! The reactive layer of CRL (SPEC section 3): pre-wired Braitenberg behaviours that map the six
+//! The reactive layer of CRL (the paper's methods, Reactive Layer): pre-wired Braitenberg behaviours that map the six
 //! proximity sensors to the two wheels within a round. Three behaviours: seeking the high spot,
 //! seeking the low spot (crossed excitatory, direct inhibitory wiring), and avoiding the other
 //! agent (direct excitatory, crossed inhibitory).
@@ -248,7 +248,7 @@ pub struct BraitenbergParams {
     pub combine: Combine,
 }
 
-/// The two named reactive presets of SPEC section 3.
+/// The two named reactive presets: the 2017 simulator's and the paper's printed equations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Preset {
     /// The authors' 2017 code: exponential transfers, mean combination, gains scaled by stakes.

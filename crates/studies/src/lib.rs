@@ -1,4 +1,4 @@
-//! The studies of the CRL toolkit (SPEC section 10) as library code, so that they are tested and
+//! The studies of the CRL toolkit (the paper's Results) as library code, so that they are tested and
 //! the `xtask` driver stays thin: the paper experiment beside the humans, the ablation, the
 //! payoff sweep (or any parameter grid), and the conventions of chosen dyads, each writing its
 //! results and its SVG figures into one folder.
