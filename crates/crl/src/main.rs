@@ -360,7 +360,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             out,
             force,
         } => {
-            crl::replay::may_write(&out, force)?;
+            crl::outdir::may_write_file(&out, force).map_err(|e| e.to_string())?;
             crl::replay::write_replay(&results, &condition, dyad, &out)?;
             say(&format!(
                 "replay of {condition} dyad {dyad} in {}\n",

@@ -183,8 +183,3 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
         .replace("__DATA__", &json);
     crate::run::write_all(out, page.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))
 }
-
-/// May `crl replay` write its page to `out`? See [`crate::outdir::may_write_file`].
-pub fn may_write(out: &Path, force: bool) -> Result<(), String> {
-    crate::outdir::may_write_file(out, force).map_err(|e| e.to_string())
-}
