@@ -16,6 +16,7 @@ use crl::{Experiment, Registry};
 use crl_metrics::{Code, DyadStability, MeanSe};
 
 pub mod bench;
+pub mod calibrate;
 pub mod figures;
 pub mod sensitivity;
 pub mod slurm;
@@ -34,6 +35,9 @@ pub enum StudyError {
     /// A figure.
     #[error(transparent)]
     Figure(#[from] figures::FigureError),
+    /// A calibration's files or outputs.
+    #[error(transparent)]
+    Calibrate(#[from] calibrate::CalibrateError),
     /// Anything else, with its message.
     #[error("{0}")]
     Other(String),

@@ -112,7 +112,7 @@ impl Scalar {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FactorSpec {
+pub(crate) struct FactorSpec {
     key: String,
     #[serde(default)]
     range: Option<[f64; 2]>,
@@ -318,7 +318,7 @@ fn sens(e: crl_sensitivity::SensitivityError) -> StudyError {
     StudyError::Other(e.to_string())
 }
 
-fn factors_of(spec: &[FactorSpec], file: &Path) -> Result<Vec<Factor>, StudyError> {
+pub(crate) fn factors_of(spec: &[FactorSpec], file: &Path) -> Result<Vec<Factor>, StudyError> {
     spec.iter()
         .enumerate()
         .map(|(i, f)| {
@@ -719,34 +719,10 @@ pub fn sensitivity(
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let mut v = Vec::with_capacity(outputs.len());
-            for (e, jobs) in exps.iter().zip(per) {
-                let mut jobs = jobs.clone();
-                for j in &mut jobs {
-                    j.exp.experiment.seed = s;
-                }
-                let exp0 = &jobs[0].exp;
-                let mut ro = RunOptions::new(dir.join(&e.name));
-                ro.threads = 1;
-                ro.resume = true;
-                // A run killed while finishing (after `summary.json`, before its checkpoint is
-                // removed) is refused by `--resume`; it is redone from nothing instead, which
-                // gives the same bytes.
-                if crl::results::Checkpoint::path(&ro.out).exists()
-                    && (crl::results::Manifest::path(&ro.out).exists()
-                        || ro.out.join("summary.json").exists())
-                {
-                    std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
-                }
-                let was_complete = crl::results::Manifest::path(&ro.out).exists();
-                let summary = run_jobs(
-                    &exp0.experiment.name,
-                    s,
-                    &jobs,
-                    exp0.human_table().as_deref(),
-                    registry,
-                    &ro,
-                )?;
-                done_now += usize::from(!was_complete);
+            let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
+            let (summaries, d) = run_replicate(&dir, &names, per, s, registry)?;
+            done_now += d;
+            for (e, summary) in exps.iter().zip(summaries) {
                 for (c, _) in &e.conditions {
                     let cs = summary
                         .conditions
@@ -796,43 +772,10 @@ pub fn sensitivity(
         .flat_map(|p| (0..seeds.len()).map(move |si| (p, si)))
         .filter(|&(p, si)| in_shard(p * seeds.len() + si))
         .collect();
-    let threads = if opts.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        opts.threads
-    };
-    // Plain threads, each taking the next replicate when done with one, so that at most
-    // `threads` replicates are under way at any time (the runner's own pool is not nested in
-    // ours).
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    type Outcome = Result<(Vec<f64>, usize), StudyError>;
-    let slots: Vec<std::sync::Mutex<Option<Outcome>>> =
-        tasks.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|sc| {
-        for _ in 0..threads.min(tasks.len()) {
-            sc.spawn(|| {
-                loop {
-                    let t = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(&(p, si)) = tasks.get(t) else { break };
-                    let r = replicate(p, si);
-                    let failed = r.is_err();
-                    *slots[t].lock().expect("no panic holds it") = Some(r);
-                    if failed {
-                        // Stop handing out work; the others finish the replicate they hold.
-                        next.store(tasks.len(), std::sync::atomic::Ordering::Relaxed);
-                    }
-                }
-            });
-        }
+    let results = parallel_map(opts.threads, tasks.len(), |t| {
+        let (p, si) = tasks[t];
+        replicate(p, si)
     });
-    let results: Vec<Outcome> = slots
-        .into_iter()
-        .map(|m| {
-            m.into_inner()
-                .expect("no panic holds it")
-                .unwrap_or_else(|| Err(StudyError::Other("stopped after an error".into())))
-        })
-        .collect();
     let mut done_now = 0usize;
     // values[p][s] = outputs of point p at seed s (all of them when there is no shard)
     let mut values: Vec<Vec<Vec<f64>>> = vec![Vec::with_capacity(seeds.len()); design.len()];
@@ -898,7 +841,98 @@ pub fn sensitivity(
     Ok(report)
 }
 
-fn io(path: &Path, e: std::io::Error) -> StudyError {
+/// Run one replicate: every experiment's jobs at seed `s`, each into its own complete, resumable
+/// results directory `dir/NAME` (a complete one is read back, an interrupted one resumed).
+/// Returns the summaries in the order of `names`, and how many runs were done now.
+pub(crate) fn run_replicate(
+    dir: &Path,
+    names: &[&str],
+    per: &[Vec<Job>],
+    s: u64,
+    registry: &Registry,
+) -> Result<(Vec<crl::summary::Summary>, usize), StudyError> {
+    let mut done_now = 0;
+    let mut out = Vec::with_capacity(names.len());
+    for (name, jobs) in names.iter().zip(per) {
+        let mut jobs = jobs.clone();
+        for j in &mut jobs {
+            j.exp.experiment.seed = s;
+        }
+        let exp0 = &jobs[0].exp;
+        let mut ro = RunOptions::new(dir.join(name));
+        ro.threads = 1;
+        ro.resume = true;
+        // A run killed while finishing (after `summary.json`, before its checkpoint is
+        // removed) is refused by `--resume`; it is redone from nothing instead, which
+        // gives the same bytes.
+        if crl::results::Checkpoint::path(&ro.out).exists()
+            && (crl::results::Manifest::path(&ro.out).exists()
+                || ro.out.join("summary.json").exists())
+        {
+            std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
+        }
+        let was_complete = crl::results::Manifest::path(&ro.out).exists();
+        let summary = run_jobs(
+            &exp0.experiment.name,
+            s,
+            &jobs,
+            exp0.human_table().as_deref(),
+            registry,
+            &ro,
+        )?;
+        done_now += usize::from(!was_complete);
+        out.push(summary);
+    }
+    Ok((out, done_now))
+}
+
+/// `f(0) .. f(n - 1)` on plain threads, `threads` at a time (0: all cores), each thread taking
+/// the next task when done with one, so that at most `threads` tasks are under way at any time
+/// (the runner's own pool is not nested in ours). After a failure no new task starts; the
+/// tasks never started report "stopped after an error".
+pub(crate) fn parallel_map<T: Send>(
+    threads: usize,
+    n: usize,
+    f: impl Fn(usize) -> Result<T, StudyError> + Sync,
+) -> Vec<Result<T, StudyError>> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<T, StudyError>>>> =
+        (0..n).map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|sc| {
+        for _ in 0..threads.min(n) {
+            sc.spawn(|| {
+                loop {
+                    let t = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if t >= n {
+                        break;
+                    }
+                    let r = f(t);
+                    let failed = r.is_err();
+                    *slots[t].lock().expect("no panic holds it") = Some(r);
+                    if failed {
+                        // Stop handing out work; the others finish the task they hold.
+                        next.store(n, std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .expect("no panic holds it")
+                .unwrap_or_else(|| Err(StudyError::Other("stopped after an error".into())))
+        })
+        .collect()
+}
+
+pub(crate) fn io(path: &Path, e: std::io::Error) -> StudyError {
     StudyError::Other(format!("{}: {e}", path.display()))
 }
 
