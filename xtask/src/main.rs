@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use crl_studies::StudyOptions;
 
+mod calibrate;
 mod sensitivity;
 
 #[derive(Parser)]
@@ -42,6 +43,9 @@ enum Task {
     /// Global sensitivity analysis: Morris or Sobol indices of every output over a design space
     /// (experiments/sensitivity.toml), or --function ishigami|gfunction to check the estimators.
     Sensitivity(Box<sensitivity::SensitivityCli>),
+    /// Pattern-oriented calibration: the settings meeting the patterns of experiments/patterns.toml
+    /// over the search space of experiments/calibrate.toml, and the recommended preset.
+    Calibrate(Box<calibrate::CalibrateCli>),
     /// The benchmark: step and round speed, paper study wall time, speed-up, scaling over dyads.
     Bench {
         /// Print one JSON object instead of a table.
@@ -283,6 +287,9 @@ fn main() -> ExitCode {
     if let Task::Sensitivity(c) = &cli.task {
         return sensitivity::run(c);
     }
+    if let Task::Calibrate(c) = &cli.task {
+        return calibrate::run(c);
+    }
     let slurm_job = match &cli.task {
         Task::Paper(c) if c.slurm.is_some() => Some(slurm("paper", "paper.toml", c, &[])),
         Task::Ablate(c) if c.slurm.is_some() => Some(slurm("ablate", "ablation.toml", c, &[])),
@@ -367,9 +374,11 @@ fn main() -> ExitCode {
             crl_studies::conventions(&experiments, &o, condition, &d, &registry)
                 .map(|s| (s, o.out, "conventions.svg, conventions.png, replay-*.html"))
         }
-        Task::Bench { .. } | Task::Sensitivity(_) => Err(crl_studies::StudyError::Other(
-            "bench and sensitivity run before this".into(),
-        )),
+        Task::Bench { .. } | Task::Sensitivity(_) | Task::Calibrate(_) => {
+            Err(crl_studies::StudyError::Other(
+                "bench, sensitivity and calibrate run before this".into(),
+            ))
+        }
     };
     match result {
         Ok((summary, out, figures)) => {
