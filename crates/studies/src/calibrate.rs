@@ -967,6 +967,27 @@ pub fn calibrate(
             }
         }
     }
+    // Every factor's range ends and values are checked before any work, so a range that
+    // leaves a bound fails now, named by its key, rather than at some setting of the search.
+    for (i, f) in factors.iter().enumerate() {
+        let values: Vec<String> = match &f.scale {
+            crl_sensitivity::Scale::Linear { lo, hi } | crl_sensitivity::Scale::Log { lo, hi } => {
+                vec![format!("{lo}"), format!("{hi}")]
+            }
+            crl_sensitivity::Scale::Discrete(v) => v.clone(),
+        };
+        for v in values {
+            for (path, ..) in &exps {
+                load(path, opts, &[format!("{}={v}", f.name)]).map_err(|e| {
+                    key_err(
+                        file,
+                        format!("factor {} (`{}`)", i + 1, f.name),
+                        format!("at {v}: {e}"),
+                    )
+                })?;
+            }
+        }
+    }
     // Anchors are checked before any work.
     for (n, set) in &anchors {
         for (path, ..) in &exps {
@@ -1339,7 +1360,6 @@ fn write_results(
             write(p, &text)?;
         }
     }
-    let cal = calibrate_idx(patterns);
     let report = CalibrateReport {
         settings: found.settings.len(),
         seeds: seeds.to_vec(),
@@ -1379,7 +1399,6 @@ fn write_results(
         in_tension,
         out: out.to_owned(),
     };
-    let _ = cal;
     write(
         &out.join("calibrate.json"),
         &serde_json::to_string_pretty(&report).map_err(|e| StudyError::Other(e.to_string()))?,
