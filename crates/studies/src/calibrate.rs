@@ -375,10 +375,10 @@ impl Outputs {
             let mut pts: Vec<(f64, f64)> = Vec::new();
             for (c, ratio) in &self.ratios {
                 let name = format!("{c}{post}");
-                if c.starts_with(pre.trim_end_matches('/')) && name.starts_with(pre) {
-                    if let Some(v) = self.values.get(&name) {
-                        pts.push((*ratio, v.mean));
-                    }
+                if name.starts_with(pre)
+                    && let Some(v) = self.values.get(&name)
+                {
+                    pts.push((*ratio, v.mean));
                 }
             }
             if pts.len() < 2 {
