@@ -1324,7 +1324,7 @@ fn write_results(
     write(&out.join("tension.csv"), &t)?;
     let fig = out.join("figures");
     std::fs::create_dir_all(&fig).map_err(|e| io(&fig, e))?;
-    region_figure(found, factors, &fig.join("region.svg"), seeds)?;
+    region_figure(found, factors, patterns, &fig.join("region.svg"), seeds)?;
     crate::figures::write_png(&fig.join("region.svg"))?;
     let recommended = found
         .recommended
@@ -1407,10 +1407,12 @@ fn write_results(
 }
 
 /// The region figure: one row per factor, every design setting a dot at its unit coordinate
-/// (grey), the region's settings black, the recommended one red.
+/// (grey), those meeting the most calibrate patterns short of all of them blue, the region's
+/// settings black, the recommended one red.
 fn region_figure(
     found: &Found,
     factors: &[Factor],
+    patterns: &[Pattern],
     path: &Path,
     seeds: &[u64],
 ) -> Result<(), StudyError> {
@@ -1463,6 +1465,16 @@ fn region_figure(
     let design: Vec<usize> = (0..found.settings.len())
         .filter(|&i| found.settings[i].setting.unit.is_some())
         .collect();
+    let cal = calibrate_idx(patterns);
+    let met = |i: usize| cal.iter().filter(|&&c| found.settings[i].met(c)).count();
+    let most = design
+        .iter()
+        .map(|&i| met(i))
+        .filter(|&m| m < cal.len())
+        .max()
+        .unwrap_or(0);
+    let best: Vec<usize> = design.iter().copied().filter(|&i| met(i) == most).collect();
+    let best_label = format!("meets {most} of {} calibrate patterns", cal.len());
     for (sel, color, size, label) in [
         (
             design.clone(),
@@ -1470,6 +1482,7 @@ fn region_figure(
             3,
             "every design setting",
         ),
+        (best, RGBColor(31, 119, 180), 4, best_label.as_str()),
         (
             found.region.clone(),
             BLACK,
