@@ -2201,12 +2201,13 @@ dyads = 50
         let mut n = 0;
         for f in std::fs::read_dir(&dir).unwrap() {
             let p = f.unwrap().path();
-            // A study's design file (`[study]`, e.g. sensitivity.toml) is not an experiment.
+            // A study's design file (`[study]`, e.g. sensitivity.toml) or a calibration's
+            // patterns (`[[pattern]]`, patterns.toml) is not an experiment.
             let is_study = || {
                 std::fs::read_to_string(&p)
                     .ok()
                     .and_then(|t| t.parse::<toml::Table>().ok())
-                    .is_some_and(|t| t.contains_key("study"))
+                    .is_some_and(|t| t.contains_key("study") || t.contains_key("pattern"))
             };
             if p.extension().is_some_and(|e| e == "toml") && !is_study() {
                 Experiment::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
