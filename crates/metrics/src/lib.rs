@@ -1,17 +1,194 @@
 //! Metrics and statistics for the Battle of the Exes, computed exactly as Hawkins & Goldstone
 //! (2016) computed them in their analysis (github hawkrobe/socialConventions): efficiency, fairness, stability (order-2 Markov
 //! surprisal, outcome vs direction encoding chosen by median), adaptive reliance, mean and
-//! standard error, and the Kruskal-Wallis and Mann-Whitney tests.
+//! standard error, the Kruskal-Wallis and Mann-Whitney tests, Cliff's delta with its interval and
+//! Holm's correction.
 //!
-//! Key types: [`Code`] (the per-round letter), [`DyadStability`], [`MeanSe`], and in [`stats`]
-//! [`stats::kruskal_wallis`] and [`stats::mann_whitney`].
+//! Key types: [`Metric`] (the vocabulary of metric names) and [`Sample`] (a metric and what one
+//! of its values is), [`Code`] (the per-round letter), [`DyadStability`], [`MeanSe`], in
+//! [`score`] the scoring of recorded rounds ([`score::ConditionAccumulator`]), and in [`stats`]
+//! [`stats::kruskal_wallis`], [`stats::mann_whitney`], [`stats::cliffs_delta`] and
+//! [`stats::holm`].
 //!
 //! This crate knows nothing of the simulator: it takes recorded sequences and numbers, so the
 //! same code scores the model and the human data.
 
+use std::fmt;
+use std::str::FromStr;
+
 use serde::{Deserialize, Serialize};
 
+pub mod score;
 pub mod stats;
+
+/// A metric, as named in outputs (`summary.json`, sensitivity outputs, figures).
+///
+/// The one list of metric names: a name read from a file or a command line is parsed with
+/// [`str::parse`], and a name that is not one of them is an [`UnknownMetric`] that lists them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// [`efficiency`].
+    Efficiency,
+    /// [`fairness`].
+    Fairness,
+    /// Stability: surprisal in bits ([`DyadStability`]), lower is more stable.
+    Stability,
+    /// [`adaptive_reliance`].
+    AdaptiveReliance,
+}
+
+impl Metric {
+    /// Every metric, in the order outputs list them.
+    pub const ALL: [Metric; 4] = [
+        Metric::Efficiency,
+        Metric::Fairness,
+        Metric::Stability,
+        Metric::AdaptiveReliance,
+    ];
+
+    /// The name as written in outputs (`adaptive_reliance`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Metric::Efficiency => "efficiency",
+            Metric::Fairness => "fairness",
+            Metric::Stability => "stability",
+            Metric::AdaptiveReliance => "adaptive_reliance",
+        }
+    }
+
+    /// The name in prose (`adaptive reliance`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::AdaptiveReliance => "adaptive reliance",
+            m => m.as_str(),
+        }
+    }
+
+    /// The sample Hawkins & Goldstone's analysis summarises and tests this metric on (for
+    /// stability the pooled windows).
+    pub fn sample(self) -> Sample {
+        match self {
+            Metric::Efficiency => Sample::Efficiency,
+            Metric::Fairness => Sample::Fairness,
+            Metric::Stability => Sample::StabilityWindows,
+            Metric::AdaptiveReliance => Sample::AdaptiveReliance,
+        }
+    }
+}
+
+impl fmt::Display for Metric {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A name that is not a [`Metric`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown metric `{given}`: expected one of efficiency, fairness, stability, adaptive_reliance"
+)]
+pub struct UnknownMetric {
+    /// The name given.
+    pub given: String,
+}
+
+impl FromStr for Metric {
+    type Err = UnknownMetric;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Metric::ALL
+            .into_iter()
+            .find(|m| m.as_str() == s)
+            .ok_or_else(|| UnknownMetric {
+                given: s.to_owned(),
+            })
+    }
+}
+
+/// What one value of a sample is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleUnit {
+    /// One value per dyad.
+    Dyads,
+    /// One value per kept surprisal window, all dyads' windows pooled (the original analysis).
+    PooledWindows,
+    /// One value per agent (two per dyad).
+    Agents,
+}
+
+impl SampleUnit {
+    /// The name as written in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SampleUnit::Dyads => "dyads",
+            SampleUnit::PooledWindows => "pooled-windows",
+            SampleUnit::Agents => "agents",
+        }
+    }
+}
+
+/// A sample a condition is summarised and tested on: a metric and what one value is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Sample {
+    /// Each dyad's efficiency.
+    Efficiency,
+    /// Each dyad's fairness.
+    Fairness,
+    /// Every kept surprisal window of every dyad, pooled: the original analysis' sample. Windows
+    /// of one dyad are not independent, so its tests overstate the evidence.
+    StabilityWindows,
+    /// Each dyad's mean kept surprisal: one independent value per dyad.
+    StabilityDyads,
+    /// Each agent's adaptive reliance.
+    AdaptiveReliance,
+}
+
+impl Sample {
+    /// Every sample, in the order outputs list them.
+    pub const ALL: [Sample; 5] = [
+        Sample::Efficiency,
+        Sample::Fairness,
+        Sample::StabilityWindows,
+        Sample::StabilityDyads,
+        Sample::AdaptiveReliance,
+    ];
+
+    /// The metric.
+    pub fn metric(self) -> Metric {
+        match self {
+            Sample::Efficiency => Metric::Efficiency,
+            Sample::Fairness => Metric::Fairness,
+            Sample::StabilityWindows | Sample::StabilityDyads => Metric::Stability,
+            Sample::AdaptiveReliance => Metric::AdaptiveReliance,
+        }
+    }
+
+    /// What one value is.
+    pub fn unit(self) -> SampleUnit {
+        match self {
+            Sample::StabilityWindows => SampleUnit::PooledWindows,
+            Sample::AdaptiveReliance => SampleUnit::Agents,
+            _ => SampleUnit::Dyads,
+        }
+    }
+
+    /// The sample of a metric and a unit, if there is one.
+    pub fn of(metric: Metric, unit: SampleUnit) -> Option<Sample> {
+        Sample::ALL
+            .into_iter()
+            .find(|s| s.metric() == metric && s.unit() == unit)
+    }
+
+    /// The name in prose: the metric, and for stability which sample.
+    pub fn label(self) -> &'static str {
+        match self {
+            Sample::StabilityWindows => "stability (pooled windows)",
+            Sample::StabilityDyads => "stability (dyad means)",
+            s => s.metric().label(),
+        }
+    }
+}
 
 /// One round coded as a letter: `A` (player 1), `B` (player 2), `T` (tie).
 ///
@@ -332,6 +509,35 @@ mod tests {
         // population var = 1.25
         close(m.se, 1.25f64.sqrt() / 2.0);
         assert_eq!(m.n, 4);
+    }
+
+    #[test]
+    fn metric_names_parse_back_and_unknown_names_list_the_allowed() {
+        for m in Metric::ALL {
+            assert_eq!(m.as_str().parse::<Metric>(), Ok(m));
+            assert_eq!(m.to_string(), m.as_str());
+            assert_eq!(m.sample().metric(), m);
+        }
+        let e = "reliance".parse::<Metric>().unwrap_err();
+        assert_eq!(e.given, "reliance");
+        let msg = e.to_string();
+        for m in Metric::ALL {
+            assert!(msg.contains(m.as_str()), "{msg}");
+        }
+        assert_eq!(Metric::AdaptiveReliance.label(), "adaptive reliance");
+    }
+
+    #[test]
+    fn every_sample_is_its_metric_and_unit() {
+        for s in Sample::ALL {
+            assert_eq!(Sample::of(s.metric(), s.unit()), Some(s));
+        }
+        assert_eq!(Metric::Stability.sample(), Sample::StabilityWindows);
+        assert_eq!(
+            Sample::of(Metric::Stability, SampleUnit::Dyads),
+            Some(Sample::StabilityDyads)
+        );
+        assert_eq!(Sample::of(Metric::Efficiency, SampleUnit::Agents), None);
     }
 
     #[test]
