@@ -457,8 +457,8 @@ pub fn summarise(
         let acc = score_condition(*c, dyads);
         sums.push(crate::summary::ConditionSummary::from_acc(
             c.name(),
-            "human".into(),
-            c.mode.as_str().into(),
+            crate::summary::SummaryModel::Human,
+            c.mode,
             Vec::new(),
             crate::summary::PayoffJson {
                 high: c.high_payoff(),

@@ -796,11 +796,7 @@ pub fn accumulate(
                  dir: &mut Vec<Code>,
                  accs: &mut Vec<ConditionAccumulator>| {
         if let Some((j, _)) = key {
-            let s = DyadStability::new(out, dir);
-            accs[j].stability.extend_from_slice(&s.values);
-            if s.encoding == crl_metrics::Encoding::Direction {
-                accs[j].direction_kept += 1;
-            }
+            accs[j].add_stability(&DyadStability::new(out, dir));
         }
         out.clear();
         dir.clear();

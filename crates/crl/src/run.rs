@@ -961,8 +961,8 @@ impl ConditionSummary {
         };
         Self::from_acc(
             c.name.clone(),
-            c.model.as_str().to_owned(),
-            c.model.mode().as_str().to_owned(),
+            crate::summary::SummaryModel::Model(c.model),
+            c.model.mode(),
             learners,
             payoff,
             c.rounds,

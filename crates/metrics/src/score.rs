@@ -94,12 +94,17 @@ impl ConditionAccumulator {
     pub fn add(&mut self, s: &DyadScore) {
         self.efficiency.push(s.efficiency);
         self.fairness.push(s.fairness);
-        self.stability.extend_from_slice(&s.stability.values);
-        let mean = s.stability.mean();
+        self.add_stability(&s.stability);
+    }
+    /// Add one dyad's stability alone: its windows to the pooled sample, its mean (if it has
+    /// windows) to the dyad sample, and its encoding to the count.
+    pub fn add_stability(&mut self, s: &DyadStability) {
+        self.stability.extend_from_slice(&s.values);
+        let mean = s.mean();
         if !mean.is_nan() {
             self.stability_by_dyad.push(mean);
         }
-        if s.stability.encoding == Encoding::Direction {
+        if s.encoding == Encoding::Direction {
             self.direction_kept += 1;
         }
     }

@@ -4,8 +4,11 @@
 
 use std::path::Path;
 
-use crl::summary::{ConditionSummary, Summary, TestEntry};
-use crl_metrics::{Code, MeanSe};
+use crl::config::Model;
+use crl::summary::{ConditionSummary, Summary, SummaryModel, TestEntry};
+use crl_game::Mode;
+use crl_metrics::stats::TestKind;
+use crl_metrics::{Code, MeanSe, Metric};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -93,12 +96,12 @@ pub struct Bar {
 }
 
 /// One metric's axis: name and unit, and the y range.
-fn metric_axis(metric: &str) -> (&'static str, f64) {
+fn metric_axis(metric: Metric) -> (&'static str, f64) {
     match metric {
-        "efficiency" => ("efficiency (fraction of possible points)", 1.05),
-        "fairness" => ("fairness (min/max of high payoffs won)", 1.05),
-        "stability" => ("stability: surprisal (bits, lower = more stable)", 1.6),
-        _ => ("adaptive reliance (fraction of rounds)", 1.05),
+        Metric::Efficiency => ("efficiency (fraction of possible points)", 1.05),
+        Metric::Fairness => ("fairness (min/max of high payoffs won)", 1.05),
+        Metric::Stability => ("stability: surprisal (bits, lower = more stable)", 1.6),
+        Metric::AdaptiveReliance => ("adaptive reliance (fraction of rounds)", 1.05),
     }
 }
 
@@ -218,8 +221,15 @@ pub const SIGNIFICANCE_NOTE: &str = "Brackets: two-sided Mann-Whitney U test bet
     comparisons): * p < 0.05, ** p < 0.01, *** p < 0.001; no bracket: p >= 0.05 or not tested.";
 
 /// The significance brackets of a panel: every Mann-Whitney test of `tests` on `metric` between
-/// two of the panel's bars with p < 0.05, stacked above the bars (shorter spans lower).
-pub fn significance_marks(tests: &[TestEntry], metric: &str, bars: &[Bar], ymax: f64) -> Vec<Mark> {
+/// two of the panel's bars with p < 0.05, stacked above the bars (shorter spans lower). The test
+/// is the one of the sample the bars show (for stability the pooled windows, as in the original
+/// analysis), unadjusted.
+pub fn significance_marks(
+    tests: &[TestEntry],
+    metric: Metric,
+    bars: &[Bar],
+    ymax: f64,
+) -> Vec<Mark> {
     let top = |b: &Bar| {
         let m = if b.value.mean.is_finite() {
             b.value.mean
@@ -234,7 +244,11 @@ pub fn significance_marks(tests: &[TestEntry], metric: &str, bars: &[Bar], ymax:
     };
     let mut found: Vec<(usize, usize, &'static str)> = Vec::new();
     for t in tests {
-        if t.metric != metric || t.test != "mann-whitney" || t.groups.len() != 2 {
+        if t.metric != metric
+            || t.sample != metric.sample().unit()
+            || t.test != TestKind::MannWhitney
+            || t.groups.len() != 2
+        {
             continue;
         }
         let pos = |g: &str| bars.iter().position(|b| b.condition == g);
@@ -280,13 +294,8 @@ fn legend(
     Ok(())
 }
 
-fn value(c: &ConditionSummary, metric: &str) -> MeanSe {
-    match metric {
-        "efficiency" => c.efficiency,
-        "fairness" => c.fairness,
-        "stability" => c.stability,
-        _ => c.adaptive_reliance,
-    }
+fn value(c: &ConditionSummary, metric: Metric) -> MeanSe {
+    c.metric(metric)
 }
 
 fn find(s: &Summary, pred: impl Fn(&ConditionSummary) -> bool) -> Option<&ConditionSummary> {
@@ -300,9 +309,9 @@ fn stakes_grid(
     width: u32,
     title: &str,
     items: &[(&str, RGBColor)],
-    metrics: &[&str],
+    metrics: &[Metric],
     tests: &[TestEntry],
-    bars: impl Fn(f64, &str) -> Vec<Bar>,
+    bars: impl Fn(f64, Metric) -> Vec<Bar>,
 ) -> Result<(), FigureError> {
     let root = SVGBackend::new(path, (width, 850)).into_drawing_area();
     root.fill(&WHITE).fig(path)?;
@@ -318,9 +327,9 @@ fn stakes_grid(
         .iter()
         .enumerate()
     {
-        for (k, metric) in metrics.iter().enumerate() {
+        for (k, &metric) in metrics.iter().enumerate() {
             let (y_desc, ymax) = metric_axis(metric);
-            let caption = format!("{}, {stakes}", metric.replace('_', " "));
+            let caption = format!("{}, {stakes}", metric.label());
             let b = bars(*high, metric);
             let marks = significance_marks(tests, metric, &b, ymax);
             bar_panel(&rows[r * n + k], &caption, y_desc, ymax, &b, &marks).fig(path)?;
@@ -341,10 +350,10 @@ fn stakes_grid(
 /// one row of panels per stakes level.
 pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
     let series = [
-        (true, "ballistic", "model", MODEL_BALLISTIC),
-        (false, "ballistic", "human", HUMAN_BALLISTIC),
-        (true, "dynamic", "model", MODEL_DYNAMIC),
-        (false, "dynamic", "human", HUMAN_DYNAMIC),
+        (true, Mode::Ballistic, "model", MODEL_BALLISTIC),
+        (false, Mode::Ballistic, "human", HUMAN_BALLISTIC),
+        (true, Mode::Dynamic, "model", MODEL_DYNAMIC),
+        (false, Mode::Dynamic, "human", HUMAN_DYNAMIC),
     ];
     stakes_grid(
         path,
@@ -359,17 +368,19 @@ pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
             ("model dynamic (crl)", MODEL_DYNAMIC),
             ("human dynamic", HUMAN_DYNAMIC),
         ],
-        &["efficiency", "fairness", "stability"],
+        &[Metric::Efficiency, Metric::Fairness, Metric::Stability],
         &s.tests,
         |high, metric| {
             series
                 .iter()
                 .filter_map(|&(model, mode, label, color)| {
                     find(s, |c| {
-                        c.payoff.high == high && c.mode == mode && ((c.model == "human") != model)
+                        c.payoff.high == high
+                            && c.mode == mode
+                            && ((c.model == SummaryModel::Human) != model)
                     })
                     .map(|c| Bar {
-                        label: format!("{label}, {mode}"),
+                        label: format!("{label}, {}", mode.as_str()),
                         condition: c.name.clone(),
                         value: value(c, metric),
                         color,
@@ -384,13 +395,13 @@ pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
 /// ablations.
 pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
     let models = [
-        ("crl", "full CRL", MODEL_DYNAMIC),
+        (Model::Crl, "full CRL", MODEL_DYNAMIC),
         (
-            "reactive-only",
+            Model::ReactiveOnly,
             "reactive layer only",
             RGBColor(44, 160, 44),
         ),
-        ("adaptive-only", "adaptive layer only", MODEL_BALLISTIC),
+        (Model::AdaptiveOnly, "adaptive layer only", MODEL_BALLISTIC),
     ];
     stakes_grid(
         path,
@@ -404,13 +415,16 @@ pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
             ("reactive-only (adaptive layer off)", models[1].2),
             ("adaptive-only (reactive layer off)", models[2].2),
         ],
-        &["efficiency", "fairness", "stability", "adaptive_reliance"],
+        &Metric::ALL,
         &s.tests,
         |high, metric| {
             models
                 .iter()
                 .filter_map(|(m, label, color)| {
-                    find(s, |c| c.payoff.high == high && c.model == *m).map(|c| Bar {
+                    find(s, |c| {
+                        c.payoff.high == high && c.model == SummaryModel::Model(*m)
+                    })
+                    .map(|c| Bar {
                         label: label.to_string(),
                         condition: c.name.clone(),
                         value: value(c, metric),
@@ -468,7 +482,7 @@ pub fn sweep_figure(
     }
     let lines = sweep_lines(points, &xs);
     let draw = |area: &DrawingArea<SVGBackend<'_>, Shift>,
-                metric: &str,
+                metric: Metric,
                 caption: &str|
      -> Result<(), String> {
         let (y_desc, ymax) = metric_axis(metric);
@@ -514,7 +528,7 @@ pub fn sweep_figure(
                 .collect();
             let label = match name {
                 Some(n) => format!("{n} (mean ± SE)"),
-                None => format!("{} (mean ± SE)", metric.replace('_', " ")),
+                None => format!("{} (mean ± SE)", metric.label()),
             };
             chart
                 .draw_series(LineSeries::new(
@@ -545,7 +559,7 @@ pub fn sweep_figure(
                 )
                 .map_err(|e| e.to_string())?;
         }
-        if metric == "adaptive_reliance" {
+        if metric == Metric::AdaptiveReliance {
             chart
                 .draw_series(LineSeries::new(
                     [(x0, 2.0 / 3.0), (x1, 2.0 / 3.0)],
@@ -567,12 +581,16 @@ pub fn sweep_figure(
     };
     draw(
         &top,
-        "adaptive_reliance",
+        Metric::AdaptiveReliance,
         "adaptive reliance (agents choosing go-high or go-low)",
     )
     .fig(path)?;
-    for (area, metric) in panels.iter().zip(["efficiency", "fairness", "stability"]) {
-        draw(area, metric, metric).fig(path)?;
+    for (area, metric) in
+        panels
+            .iter()
+            .zip([Metric::Efficiency, Metric::Fairness, Metric::Stability])
+    {
+        draw(area, metric, metric.as_str()).fig(path)?;
     }
     root.present().fig(path)?;
     write_png(path)?;
@@ -1087,8 +1105,8 @@ mod tests {
             series: series.map(str::to_string),
             summary: ConditionSummary {
                 name: "c".into(),
-                model: "crl".into(),
-                mode: "dynamic".into(),
+                model: SummaryModel::Model(Model::Crl),
+                mode: Mode::Dynamic,
                 learners: vec![],
                 payoff: crl::summary::PayoffJson {
                     high: 4.0,
@@ -1099,6 +1117,7 @@ mod tests {
                 efficiency: m,
                 fairness: m,
                 stability: m,
+                stability_by_dyad: m,
                 adaptive_reliance: m,
                 replays: 0,
                 timeouts: 0,
@@ -1164,11 +1183,15 @@ mod tests {
 
     fn mw(a: &str, b: &str, p: f64) -> TestEntry {
         TestEntry {
-            metric: "efficiency".into(),
-            test: "mann-whitney".into(),
+            metric: Metric::Efficiency,
+            sample: crl_metrics::SampleUnit::Dyads,
+            test: TestKind::MannWhitney,
             groups: vec![a.into(), b.into()],
+            n: vec![10, 10],
             statistic: 1.0,
             p,
+            cliffs_delta: None,
+            p_holm: None,
         }
     }
 
@@ -1185,16 +1208,16 @@ mod tests {
             mw("a", "c", 0.2),
             mw("c", "a", 0.03),
             TestEntry {
-                metric: "fairness".into(),
+                metric: Metric::Fairness,
                 ..mw("a", "b", 0.0)
             },
             TestEntry {
-                test: "kruskal-wallis".into(),
+                test: TestKind::KruskalWallis,
                 groups: vec!["a".into(), "b".into(), "c".into()],
                 ..mw("a", "b", 0.0)
             },
         ];
-        let m = significance_marks(&tests, "efficiency", &bars, 1.0);
+        let m = significance_marks(&tests, Metric::Efficiency, &bars, 1.0);
         // a-b (span 1, p = 0.001: **) just above b's 0.9; a-c (span 2, *) above it.
         assert_eq!(m.len(), 2, "{m:?}");
         assert_eq!((m[0].bars, m[0].stars), ((0, 1), "**"));

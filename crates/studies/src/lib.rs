@@ -34,6 +34,14 @@ pub enum StudyError {
     /// A figure.
     #[error(transparent)]
     Figure(#[from] figures::FigureError),
+    /// A metric name that is not one of [`crl_metrics::Metric`], and where it was read.
+    #[error("{at}: {source}")]
+    Metric {
+        /// The file and entry that names it.
+        at: String,
+        /// The name and the metrics there are.
+        source: crl_metrics::UnknownMetric,
+    },
     /// Anything else, with its message.
     #[error("{0}")]
     Other(String),

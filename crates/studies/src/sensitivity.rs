@@ -36,7 +36,8 @@
 //! ```
 //!
 //! Outputs are `EXPERIMENT/CONDITION/METRIC` for every model condition of every experiment and
-//! every metric of [`METRICS`] (the condition's mean over dyads), then the derived outputs. A
+//! every metric of [`Metric::ALL`] (the condition's mean, over the sample the original analysis
+//! uses), then the derived outputs. A
 //! point's output is its mean over the replicate seeds.
 //!
 //! Results folder: `plan.json` (the study: factors, design, seeds, experiments and their
@@ -59,8 +60,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{StudyError, StudyOptions, load};
 
-/// The metrics of a condition that become outputs.
-pub const METRICS: [&str; 4] = ["efficiency", "fairness", "stability", "adaptive_reliance"];
+pub use crl_metrics::Metric;
 
 /// `x` of a slope: a named quantity or one number per output.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -389,6 +389,16 @@ fn derived_calcs(
     file: &Path,
 ) -> Result<Vec<DerivedCalc>, StudyError> {
     let find = |d: &DerivedSpec, name: &str| -> Result<Vec<usize>, StudyError> {
+        // A metric that is not one is named as such, with the metrics there are.
+        if let Some((_, metric)) = name.rsplit_once('/')
+            && !metric.contains('*')
+            && let Err(source) = metric.parse::<Metric>()
+        {
+            return Err(StudyError::Metric {
+                at: format!("{}: derived `{}`: output `{name}`", file.display(), d.name),
+                source,
+            });
+        }
         let hits: Vec<usize> = if let Some((pre, post)) = name.split_once('*') {
             (0..outputs.len())
                 .filter(|&i| {
@@ -404,7 +414,7 @@ fn derived_calcs(
                 "{}: derived `{}`: no output `{name}` (outputs are EXPERIMENT/CONDITION/METRIC, METRIC one of {}; for example {})",
                 file.display(),
                 d.name,
-                METRICS.join(", "),
+                Metric::ALL.map(Metric::as_str).join(", "),
                 outputs.first().map(String::as_str).unwrap_or("-")
             )));
         }
@@ -625,7 +635,7 @@ pub fn sensitivity(
     let mut ratio = Vec::new();
     for e in &exps {
         for (c, r) in &e.conditions {
-            for m in METRICS {
+            for m in Metric::ALL {
                 outputs.push(format!("{}/{c}/{m}", e.name));
                 ratio.push(Some(*r));
             }
@@ -755,10 +765,7 @@ pub fn sensitivity(
                         .ok_or_else(|| {
                             StudyError::Other(format!("{}: no condition {c}", dir.display()))
                         })?;
-                    v.push(cs.efficiency.mean);
-                    v.push(cs.fairness.mean);
-                    v.push(cs.stability.mean);
-                    v.push(cs.adaptive_reliance.mean);
+                    v.extend(Metric::ALL.map(|m| cs.metric(m).mean));
                 }
             }
             for c in &calcs {

@@ -305,13 +305,29 @@ fn bad_design_files_fail_before_any_run() {
         assert!(!o.out.join("runs").exists(), "{name}: ran");
     }
     let (_, args, o) = setup("derived", TWO, "");
-    let text = read(&args.spec).replace("high-reactive-only/efficiency", "high-reactive/eff");
+    let text =
+        read(&args.spec).replace("high-reactive-only/efficiency", "high-reactive/efficiency");
     std::fs::write(&args.spec, text).unwrap();
     let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
     assert!(
-        e.contains("derived `crl-minus-reactive`: no output `ablation/high-reactive/eff`"),
+        e.contains("derived `crl-minus-reactive`: no output `ablation/high-reactive/efficiency`"),
         "{e}"
     );
+    // A metric that is not one: a typed error, located, listing the metrics there are.
+    let (_, args, o) = setup("derived-metric", TWO, "");
+    let text = read(&args.spec).replace("high-reactive-only/efficiency", "high-reactive-only/eff");
+    std::fs::write(&args.spec, text).unwrap();
+    let e = sensitivity(&args, &o, &reg).unwrap_err();
+    assert!(
+        matches!(&e, crl_studies::StudyError::Metric { source, .. } if source.given == "eff"),
+        "{e}"
+    );
+    let e = e.to_string();
+    assert!(
+        e.contains("derived `crl-minus-reactive`: output `ablation/high-reactive-only/eff`: unknown metric `eff`: expected one of efficiency, fairness, stability, adaptive_reliance"),
+        "{e}"
+    );
+    assert!(e.contains(&args.spec.display().to_string()), "{e}");
 }
 
 #[test]

@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use crl::Registry;
+use crl_metrics::Sample;
+use crl_metrics::stats::TestKind;
 use crl_studies::StudyOptions;
 
 fn experiments() -> PathBuf {
@@ -62,12 +64,13 @@ fn ablation_compares_each_ablation_with_crl() {
     let mw: Vec<_> = s
         .tests
         .iter()
-        .filter(|t| t.test == "mann-whitney")
+        .filter(|t| t.test == TestKind::MannWhitney)
         .map(|t| {
             (
                 t.groups[0].as_str(),
                 t.groups[1].as_str(),
                 t.metric.as_str(),
+                t.sample,
             )
         })
         .collect();
@@ -77,13 +80,14 @@ fn ablation_compares_each_ablation_with_crl() {
         "low-reactive-only",
         "low-adaptive-only",
     ] {
-        for m in ["efficiency", "fairness", "stability", "adaptive_reliance"] {
+        for m in Sample::ALL {
             let base = if ab.starts_with("high") {
                 "high-crl"
             } else {
                 "low-crl"
             };
-            assert!(mw.contains(&(ab, base, m)), "{ab} vs {base} {m} missing");
+            let key = (ab, base, m.metric().as_str(), m.unit());
+            assert!(mw.contains(&key), "{ab} vs {base} {m:?} missing");
         }
     }
     let r = s
