@@ -400,4 +400,45 @@ mod tests {
         assert_eq!(holm(&[0.7, 0.6]), vec![1.0, 1.0]);
         assert!(holm(&[]).is_empty());
     }
+
+    proptest::proptest! {
+        #[test]
+        fn cliffs_delta_is_the_rank_biserial_correlation_and_its_interval_holds_it(
+            a in proptest::collection::vec(0u8..6, 2..30),
+            b in proptest::collection::vec(0u8..6, 2..30),
+        ) {
+            // Small integers, so that ties are common.
+            let a: Vec<f64> = a.into_iter().map(f64::from).collect();
+            let b: Vec<f64> = b.into_iter().map(f64::from).collect();
+            let r = cliffs_delta(&a, &b, CI_LEVEL);
+            let (n1, n2) = (a.len() as f64, b.len() as f64);
+            let u = mann_whitney(&a, &b).statistic;
+            proptest::prop_assert!((r.estimate - (2.0 * u / (n1 * n2) - 1.0)).abs() < 1e-12);
+            let s = cliffs_delta(&b, &a, CI_LEVEL);
+            proptest::prop_assert!((s.estimate + r.estimate).abs() < 1e-12);
+            if r.estimate.abs() < 1.0 {
+                proptest::prop_assert!(-1.0 <= r.ci_low && r.ci_low <= r.estimate);
+                proptest::prop_assert!(r.estimate <= r.ci_high && r.ci_high <= 1.0);
+                proptest::prop_assert!((s.ci_low + r.ci_high).abs() < 1e-12);
+            } else {
+                proptest::prop_assert!(r.ci_low.is_nan() && r.ci_high.is_nan());
+            }
+        }
+
+        #[test]
+        fn holm_never_lowers_a_p_and_keeps_their_order(
+            p in proptest::collection::vec(0.0f64..1.0, 0..20),
+        ) {
+            let h = holm(&p);
+            let m = p.len() as f64;
+            for i in 0..p.len() {
+                proptest::prop_assert!(p[i] <= h[i] && h[i] <= (m * p[i]).min(1.0));
+                for j in 0..p.len() {
+                    if p[i] < p[j] {
+                        proptest::prop_assert!(h[i] <= h[j]);
+                    }
+                }
+            }
+        }
+    }
 }
