@@ -48,7 +48,7 @@ impl Metric {
     ];
 
     /// The name as written in outputs (`adaptive_reliance`).
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             Metric::Efficiency => "efficiency",
             Metric::Fairness => "fairness",

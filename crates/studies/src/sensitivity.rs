@@ -62,6 +62,15 @@ use crate::{StudyError, StudyOptions, load};
 
 pub use crl_metrics::Metric;
 
+/// The names of [`Metric::ALL`], for code written against this list of strings (the calibration
+/// study); new code takes [`Metric`].
+pub const METRICS: [&str; 4] = [
+    Metric::Efficiency.as_str(),
+    Metric::Fairness.as_str(),
+    Metric::Stability.as_str(),
+    Metric::AdaptiveReliance.as_str(),
+];
+
 /// `x` of a slope: a named quantity or one number per output.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(untagged)]
