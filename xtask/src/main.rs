@@ -1,13 +1,18 @@
-//! `cargo xtask <task>`: the study driver. A thin shell over `crl-studies`; `cargo xtask` alone
-//! lists the tasks.
+//! `cargo xtask <task>`: the study driver. A thin shell over `crl-cli`'s study commands (the same
+//! flags and functions as `crl paper`, `crl sweep`, ...) and `crl-studies`' benchmark;
+//! `cargo xtask` alone lists the tasks.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
+use crl_cli::args::{ConventionsArgs, SensitivityArgs};
+use crl_cli::study::{self, Runner, StudyEnv};
+use crl_cli::{CliError, say};
 use crl_studies::StudyOptions;
 
-mod sensitivity;
+/// The flags every study takes (`crl-cli`'s, shared with `crl paper` and the others).
+pub(crate) type Common = crl_cli::StudyArgs;
 
 #[derive(Parser)]
 #[command(
@@ -29,22 +34,13 @@ enum Task {
     /// The payoff sweep 1-1 .. 32-1 (experiments/sweep.toml), or a parameter grid with --set K=V1,V2.
     Sweep(Common),
     /// Conventions of chosen dyads: outcome per round and surprisal (experiments/paper.toml).
-    Conventions {
-        #[command(flatten)]
-        common: Common,
-        /// The condition of paper.toml to look at.
-        #[arg(long, default_value = "high-dynamic")]
-        condition: String,
-        /// A dyad to show (repeatable). Default: 0, 1, 2.
-        #[arg(long = "dyad", id = "dyad")]
-        chosen: Vec<u32>,
-    },
+    Conventions(ConventionsArgs),
     /// Global sensitivity analysis: Morris or Sobol indices of every output over a design space
     /// (experiments/sensitivity.toml), or --function ishigami|gfunction to check the estimators.
-    Sensitivity(Box<sensitivity::SensitivityCli>),
+    Sensitivity(Box<SensitivityArgs>),
     /// The benchmark: step and round speed, paper study wall time, speed-up, scaling over dyads.
     Bench {
-        /// Print one JSON object instead of a table.
+        /// Print one JSON object instead of a table (progress still goes to standard error).
         #[arg(long)]
         json: bool,
         /// Dyad counts of the scaling series (comma-separated).
@@ -56,104 +52,70 @@ enum Task {
     },
 }
 
-#[derive(Args)]
-struct Common {
-    /// Results folder (default: target/studies/<task>).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Dyads per condition.
-    #[arg(long)]
-    dyads: Option<u32>,
-    /// Experiment seed.
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Override a parameter, KEY=VALUE (repeatable). For `sweep`, KEY=V1,V2,... sweeps it.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Run exactly the model of a preset: ref-2017, paper-linear, or a preset file (.toml).
-    #[arg(long, value_name = "NAME|FILE")]
-    preset: Option<String>,
-    /// Overwrite existing results.
-    #[arg(long)]
-    force: bool,
-    /// No progress bar.
-    #[arg(long)]
-    quiet: bool,
-    /// Write SLURM scripts into DIR instead of running here (a job array of shards and a merge).
-    #[arg(long, value_name = "DIR")]
-    slurm: Option<PathBuf>,
-    /// SLURM: number of shards (array tasks).
-    #[arg(long, default_value_t = 4)]
-    shards: u32,
-    /// SLURM: partition.
-    #[arg(long)]
-    partition: Option<String>,
-    /// SLURM: time limit per task, HH:MM:SS.
-    #[arg(long, default_value = "01:00:00")]
-    time: String,
-    /// SLURM: CPUs per task.
-    #[arg(long, default_value_t = 1)]
-    cpus: u32,
-    /// SLURM: submit the scripts with sbatch and print the job ids.
-    #[arg(long, requires = "slurm")]
-    submit: bool,
-}
-
-fn root() -> PathBuf {
+/// The repository's root: relative study paths start here.
+pub(crate) fn root() -> PathBuf {
     let r = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     std::fs::canonicalize(&r).unwrap_or(r)
 }
 
-fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
-    let mut o = StudyOptions::new(
-        c.out
-            .clone()
-            .unwrap_or_else(|| root().join("target/studies").join(task)),
-    );
-    o.dyads = c.dyads;
-    o.seed = c.seed;
-    o.threads = c.threads;
-    o.force = c.force;
-    o.preset = c.preset.clone();
-    if !grid {
-        o.set = c.set.clone();
+/// The repository as root; SLURM tasks run the release `crl`, built on demand.
+pub(crate) fn env() -> StudyEnv {
+    StudyEnv {
+        root: root(),
+        runner: Runner::Build(build_crl),
     }
-    if !c.quiet {
-        o.progress = Some(crl::run::terminal_progress(task));
-    }
-    o
+}
+
+/// The study options of `c` for `task` (see [`crl_cli::study::options`]).
+#[allow(dead_code)]
+pub(crate) fn options(task: &str, c: &Common, grid: bool) -> StudyOptions {
+    study::options(task, c, &env(), grid)
 }
 
 /// Build the release `crl` binary (the one cluster tasks and the scaling series run).
-fn build_crl(root: &Path) -> Result<PathBuf, String> {
+fn build_crl(root: &Path) -> Result<PathBuf, CliError> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let failed = |why: String| CliError::Flag(format!("cargo build -p crl-cli --bin crl: {why}"));
     let st = std::process::Command::new(cargo)
-        .args(["build", "--release", "--quiet", "-p", "crl", "--bin", "crl"])
+        .args([
+            "build",
+            "--release",
+            "--quiet",
+            "-p",
+            "crl-cli",
+            "--bin",
+            "crl",
+        ])
         .current_dir(root)
         .status()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| failed(e.to_string()))?;
     if !st.success() {
-        return Err("cargo build -p crl failed".into());
+        return Err(failed(st.to_string()));
     }
     Ok(root.join("target/release/crl"))
 }
 
-fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
+/// One line of progress on standard error (the `--json` object alone goes to standard output).
+fn stage(what: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "bench: {what}");
+}
+
+fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), CliError> {
     use crl_studies::bench::*;
     let root = root();
     // Build the binary the scaling series runs, outside the timings.
+    stage("building the release crl binary");
     let crl_bin = build_crl(&root)?;
     let registry = crl::Registry::builtin();
     let paper = root.join("experiments/paper.toml");
-    let exp = crl::Experiment::load(&paper, &[]).map_err(|e| e.to_string())?;
+    let exp = crl::Experiment::load(&paper, &[])?;
     let min = std::time::Duration::from_secs(2);
+    stage("step speed, high-dynamic, one thread");
     let (agent_steps_per_sec, dynamic_rounds_per_sec) =
-        condition_speed(&exp, "high-dynamic", &registry, min).map_err(|e| e.to_string())?;
-    let (_, ballistic_rounds_per_sec) =
-        condition_speed(&exp, "high-ballistic", &registry, min).map_err(|e| e.to_string())?;
+        condition_speed(&exp, "high-dynamic", &registry, min)?;
+    stage("round speed, high-ballistic, one thread");
+    let (_, ballistic_rounds_per_sec) = condition_speed(&exp, "high-ballistic", &registry, min)?;
     let n = if threads == 0 {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -161,17 +123,19 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
     } else {
         threads
     };
-    let paper_study_seconds = paper_seconds(&paper, &registry, n, 5).map_err(|e| e.to_string())?;
-    let one = paper_seconds(&paper, &registry, 1, 5).map_err(|e| e.to_string())?;
+    stage(&format!("paper study, {n} threads, best of 5"));
+    let paper_study_seconds = paper_seconds(&paper, &registry, n, 5)?;
+    stage("paper study, 1 thread, best of 5");
+    let one = paper_seconds(&paper, &registry, 1, 5)?;
     let mut points = Vec::new();
     for &d in scaling {
-        if !json {
-            eprintln!("scaling: {d} dyads ...");
-        }
-        points.push(
-            scaling_point(&crl_bin, &root.join("experiments/scaling.toml"), d, n)
-                .map_err(|e| e.to_string())?,
-        );
+        stage(&format!("scaling: {d} dyads ..."));
+        points.push(scaling_point(
+            &crl_bin,
+            &root.join("experiments/scaling.toml"),
+            d,
+            n,
+        )?);
     }
     let r = BenchReport {
         agent_steps_per_sec,
@@ -185,204 +149,61 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), String> {
         scaling: points,
     };
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
-        );
-    } else {
-        println!(
-            "dynamic agent-steps/s, one thread : {:.3e}",
-            r.agent_steps_per_sec
-        );
-        println!(
-            "dynamic rounds/s, one thread      : {:.0}",
-            r.dynamic_rounds_per_sec
-        );
-        println!(
-            "ballistic rounds/s, one thread    : {:.0}",
-            r.ballistic_rounds_per_sec
-        );
-        println!(
-            "paper study, {} threads            : {:.3} s",
-            r.threads, r.paper_study_seconds
-        );
-        println!(
-            "paper study, 1 thread             : {:.3} s (speed-up {:.2})",
-            one, r.speedup
-        );
-        println!("side-by-side loop build           : {}", r.lane_build);
-        for p in &r.scaling {
-            println!(
-                "{:>8} dyads: {:>8.2} s, peak RSS {:>6.1} MB",
-                p.dyads, p.seconds, p.peak_rss_mb
-            );
-        }
+        let text = serde_json::to_string_pretty(&r)
+            .map_err(|e| CliError::Flag(format!("the report as JSON: {e}")))?;
+        return say(&format!("{text}\n"));
     }
-    Ok(())
-}
-
-/// Write (and with --submit, submit) the SLURM scripts of a study.
-fn slurm(task: &str, file: &str, c: &Common, extra: &[String]) -> Result<(), String> {
-    let dir = c.slurm.clone().expect("called with --slurm");
-    if task == "sweep" && c.set.iter().any(|s| s.contains(',')) {
-        return Err(
-            "--slurm with a --set grid: run one grid point per study, or the payoff sweep".into(),
-        );
-    }
-    let root = root();
-    let crl_bin = build_crl(&root)?;
-    let mut args: Vec<String> = Vec::new();
-    if let Some(d) = c.dyads {
-        args.extend(["--dyads".into(), d.to_string()]);
-    }
-    if let Some(s) = c.seed {
-        args.extend(["--seed".into(), s.to_string()]);
-    }
-    if let Some(p) = &c.preset {
-        // A preset file by its absolute path: the tasks run from their own folder.
-        let p = std::fs::canonicalize(p)
-            .ok()
-            .filter(|_| p.ends_with(".toml") || p.contains('/'))
-            .map(|a| a.display().to_string())
-            .unwrap_or_else(|| p.clone());
-        args.extend(["--preset".into(), p]);
-    }
-    for s in &c.set {
-        args.extend(["--set".into(), s.clone()]);
-    }
-    args.extend_from_slice(extra);
-    let opts = crl_studies::slurm::SlurmOptions {
-        dir,
-        shards: c.shards,
-        partition: c.partition.clone(),
-        time: c.time.clone(),
-        cpus: c.cpus,
-    };
-    let s = crl_studies::slurm::write_scripts(
-        &crl_bin,
-        &root.join("experiments").join(file),
-        &args,
-        &opts,
-    )
-    .map_err(|e| e.to_string())?;
-    println!(
-        "wrote {}, {} and {}",
-        s.array.display(),
-        s.merge.display(),
-        s.submit.display()
+    let mut t = String::new();
+    t += &format!(
+        "dynamic agent-steps/s, one thread : {:.3e}\n",
+        r.agent_steps_per_sec
     );
-    if c.submit {
-        let (a, m) = crl_studies::slurm::submit(&s).map_err(|e| e.to_string())?;
-        println!("submitted: array job {a}, merge job {m} (afterok:{a})");
+    t += &format!(
+        "dynamic rounds/s, one thread      : {:.0}\n",
+        r.dynamic_rounds_per_sec
+    );
+    t += &format!(
+        "ballistic rounds/s, one thread    : {:.0}\n",
+        r.ballistic_rounds_per_sec
+    );
+    t += &format!(
+        "paper study, {} threads            : {:.3} s\n",
+        r.threads, r.paper_study_seconds
+    );
+    t += &format!(
+        "paper study, 1 thread             : {:.3} s (speed-up {:.2})\n",
+        one, r.speedup
+    );
+    t += &format!("side-by-side loop build           : {}\n", r.lane_build);
+    for p in &r.scaling {
+        t += &format!(
+            "{:>8} dyads: {:>8.2} s, peak RSS {:>6.1} MB\n",
+            p.dyads, p.seconds, p.peak_rss_mb
+        );
     }
-    Ok(())
+    say(&t)
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Task::Sensitivity(c) = &cli.task {
-        return sensitivity::run(c);
-    }
-    let slurm_job = match &cli.task {
-        Task::Paper(c) if c.slurm.is_some() => Some(slurm("paper", "paper.toml", c, &[])),
-        Task::Ablate(c) if c.slurm.is_some() => Some(slurm("ablate", "ablation.toml", c, &[])),
-        Task::Sweep(c) if c.slurm.is_some() => Some(slurm("sweep", "sweep.toml", c, &[])),
-        Task::Conventions {
-            common,
-            condition,
-            chosen,
-        } if common.slurm.is_some() => {
-            let d = if chosen.is_empty() {
-                vec![0, 1, 2]
-            } else {
-                chosen.clone()
-            };
-            let extra: Vec<String> = d
-                .iter()
-                .flat_map(|k| ["--record".to_string(), format!("{condition}:{k}")])
-                .collect();
-            Some(slurm("conventions", "paper.toml", common, &extra))
-        }
-        _ => None,
+    crl_cli::install();
+    let cli: Cli = match crl_cli::parse(std::env::args_os()) {
+        Ok(c) => c,
+        Err(code) => return code,
     };
-    if let Some(r) = slurm_job {
-        return match r {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
-        };
-    }
-    if let Task::Bench {
-        json,
-        scaling,
-        threads,
-    } = &cli.task
-    {
-        return match bench(*json, scaling, *threads) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
-        };
-    }
+    // The studies with the built-in learners; a binary of your own runs them with yours
+    // (`crl_cli::main_with`, docs/extending.md).
     let registry = crl::Registry::builtin();
-    let experiments = root().join("experiments");
-    let result = match &cli.task {
-        Task::Paper(c) => {
-            let o = options("paper", c, false);
-            crl_studies::paper(&experiments, &o, &registry)
-                .map(|s| (s, o.out, "paper.svg, topview.svg, their PNGs"))
-        }
-        Task::Ablate(c) => {
-            let o = options("ablate", c, false);
-            crl_studies::ablate(&experiments, &o, &registry)
-                .map(|s| (s, o.out, "ablation.svg, ablation.png"))
-        }
-        Task::Sweep(c) => {
-            let grid = c.set.iter().any(|s| s.contains(','));
-            let o = options("sweep", c, grid);
-            let g: Vec<String> = if grid { c.set.clone() } else { Vec::new() };
-            crl_studies::sweep(&experiments, &o, &g, &registry).map(|s| {
-                (
-                    s,
-                    o.out,
-                    "sweep.svg, learning.svg, their PNGs, reliance_by_round.csv",
-                )
-            })
-        }
-        Task::Conventions {
-            common,
-            condition,
-            chosen,
-        } => {
-            let o = options("conventions", common, false);
-            let d = if chosen.is_empty() {
-                vec![0, 1, 2]
-            } else {
-                chosen.clone()
-            };
-            crl_studies::conventions(&experiments, &o, condition, &d, &registry)
-                .map(|s| (s, o.out, "conventions.svg, conventions.png, replay-*.html"))
-        }
-        Task::Bench { .. } | Task::Sensitivity(_) => Err(crl_studies::StudyError::Other(
-            "bench and sensitivity run before this".into(),
-        )),
-    };
-    match result {
-        Ok((summary, out, figures)) => {
-            print!("{}", summary.table());
-            println!(
-                "results in {} (report.md, summary.json, {figures})",
-                out.display()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    let env = env();
+    crl_cli::finish(match &cli.task {
+        Task::Paper(c) => study::paper(c, &env, &registry),
+        Task::Ablate(c) => study::ablate(c, &env, &registry),
+        Task::Sweep(c) => study::sweep(c, &env, &registry),
+        Task::Conventions(c) => study::conventions(c, &env, &registry),
+        Task::Sensitivity(c) => study::sensitivity(c, &env, &registry),
+        Task::Bench {
+            json,
+            scaling,
+            threads,
+        } => bench(*json, scaling, *threads),
+    })
 }

@@ -27,10 +27,75 @@ pub const PAYOFFS: [f64; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 /// Each round's action and the policies after learning from it.
 type Trace = Vec<(Action, [[f64; 3]; 3])>;
 
-/// Run the conformance check on the learner built by `make`. Returns every failure found.
-pub fn check_learner<F>(make: F) -> Result<(), Vec<String>>
+/// One way a learner broke the contract, at one payoff of [`PAYOFFS`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Failure {
+    /// The factory refused to build the learner.
+    #[error("payoff {payoff}: the learner could not be built: {message}")]
+    Build {
+        /// The high payoff.
+        payoff: f64,
+        /// The factory's message.
+        message: String,
+    },
+    /// A policy is not three finite probabilities in `[0, 1]` summing to 1.
+    #[error("payoff {payoff}, round {round}: P(.|{state}) = {policy:?} is not a distribution")]
+    NotADistribution {
+        /// The high payoff.
+        payoff: f64,
+        /// The round (from 0).
+        round: usize,
+        /// The state whose policy it is.
+        state: &'static str,
+        /// The policy.
+        policy: [f64; 3],
+    },
+    /// A value is not finite.
+    #[error("payoff {payoff}, round {round}: values {values:?} not finite")]
+    NotFinite {
+        /// The high payoff.
+        payoff: f64,
+        /// The round (from 0).
+        round: usize,
+        /// The values, in `State::ALL` order.
+        values: [f64; 3],
+    },
+    /// The learner panicked.
+    #[error("payoff {payoff}: the learner panicked")]
+    Panicked {
+        /// The high payoff.
+        payoff: f64,
+    },
+    /// The same seed gave different choices or policies (hidden or shared state).
+    #[error("payoff {payoff}: the same seed gave different trajectories")]
+    NotReproducible {
+        /// The high payoff.
+        payoff: f64,
+    },
+}
+
+/// A learner failed the conformance check: every failure found, at most one per payoff.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the learner fails the conformance check: {}", join(.failures))]
+pub struct ConformanceError {
+    /// The failures, in the order of [`PAYOFFS`].
+    pub failures: Vec<Failure>,
+}
+
+fn join(failures: &[Failure]) -> String {
+    failures
+        .iter()
+        .map(|f| f.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Run the conformance check on the learner built by `make` (a factory, or a registry's
+/// `make` for one name). Returns every failure found.
+pub fn check_learner<F, E>(make: F) -> Result<(), ConformanceError>
 where
-    F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String>,
+    F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, E>,
+    E: std::fmt::Display,
 {
     let mut failures = Vec::new();
     for &high in &PAYOFFS {
@@ -41,8 +106,11 @@ where
             payoffs,
             player: 0,
         };
-        let run = |seed: u64| -> Result<Trace, String> {
-            let mut l = make(&cx)?;
+        let run = |seed: u64| -> Result<Trace, Failure> {
+            let mut l = make(&cx).map_err(|e| Failure::Build {
+                payoff: high,
+                message: e.to_string(),
+            })?;
             let mut rng = SimRng::seed_from_u64(seed);
             let mut env = SimRng::seed_from_u64(seed ^ 0xABCD);
             let mut s = State::Tie;
@@ -68,17 +136,20 @@ where
                     if p.iter().any(|x| !x.is_finite() || *x < 0.0 || *x > 1.0)
                         || (sum - 1.0).abs() > 1e-9
                     {
-                        return Err(format!(
-                            "payoff {high}, round {round}: P(.|{}) = {p:?} is not a distribution",
-                            st.as_str()
-                        ));
+                        return Err(Failure::NotADistribution {
+                            payoff: high,
+                            round,
+                            state: st.as_str(),
+                            policy: p,
+                        });
                     }
                 }
                 if l.values().iter().any(|v| !v.is_finite()) {
-                    return Err(format!(
-                        "payoff {high}, round {round}: values {:?} not finite",
-                        l.values()
-                    ));
+                    return Err(Failure::NotFinite {
+                        payoff: high,
+                        round,
+                        values: l.values(),
+                    });
                 }
                 trace.push((a, pol));
                 s = next;
@@ -87,13 +158,11 @@ where
         };
         let outcome = catch_unwind(AssertUnwindSafe(|| (run(7), run(7), run(8))));
         match outcome {
-            Err(_) => failures.push(format!("payoff {high}: the learner panicked")),
+            Err(_) => failures.push(Failure::Panicked { payoff: high }),
             Ok((Err(e), _, _)) | Ok((_, Err(e), _)) | Ok((_, _, Err(e))) => failures.push(e),
             Ok((Ok(a), Ok(b), Ok(_))) => {
                 if a != b {
-                    failures.push(format!(
-                        "payoff {high}: the same seed gave different trajectories"
-                    ));
+                    failures.push(Failure::NotReproducible { payoff: high });
                 }
             }
         }
@@ -101,12 +170,12 @@ where
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(failures)
+        Err(ConformanceError { failures })
     }
 }
 
 /// Run [`check_learner`] on a registered learner.
-pub fn check_registered(registry: &Registry, name: &str) -> Result<(), Vec<String>> {
+pub fn check_registered(registry: &Registry, name: &str) -> Result<(), ConformanceError> {
     check_learner(|cx| registry.make(name, cx))
 }
 
@@ -142,8 +211,23 @@ mod tests {
 
     #[test]
     fn the_check_catches_a_bad_policy_and_a_panic() {
-        let e = check_learner(|_| Ok(Box::new(Broken(0)))).unwrap_err();
-        assert!(e[0].contains("not a distribution"), "{e:?}");
+        let e = check_learner(|_| Ok::<_, String>(Box::new(Broken(0)))).unwrap_err();
+        assert!(
+            matches!(
+                e.failures[0],
+                Failure::NotADistribution {
+                    payoff: 1.0,
+                    round: 0,
+                    state: "high",
+                    policy: [0.5, 0.6, 0.0],
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(e.failures.len(), PAYOFFS.len(), "{e}");
+        assert!(e.to_string().starts_with(
+            "the learner fails the conformance check: payoff 1, round 0: P(.|high) = [0.5, 0.6, 0.0] is not a distribution; "
+        ), "{e}");
         struct Panics;
         impl Learner for Panics {
             fn name(&self) -> &str {
@@ -159,11 +243,14 @@ mod tests {
                 [0.0, 0.0, 1.0]
             }
         }
-        let e = check_learner(|_| Ok(Box::new(Panics))).unwrap_err();
-        assert!(
-            e.iter()
-                .any(|m| m.contains("payoff 16") && m.contains("panicked")),
-            "{e:?}"
+        let e = check_learner(|_| Ok::<_, String>(Box::new(Panics))).unwrap_err();
+        assert_eq!(
+            e.failures,
+            [
+                Failure::Panicked { payoff: 16.0 },
+                Failure::Panicked { payoff: 32.0 }
+            ],
+            "{e}"
         );
         // Choices that depend on state shared between instances: not reproducible.
         static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
@@ -185,7 +272,20 @@ mod tests {
                 [0.5, 0.5, 0.0]
             }
         }
-        let e = check_learner(|_| Ok(Box::new(Leaky))).unwrap_err();
-        assert!(e[0].contains("same seed"), "{e:?}");
+        let e = check_learner(|_| Ok::<_, String>(Box::new(Leaky))).unwrap_err();
+        assert_eq!(
+            e.failures[0],
+            Failure::NotReproducible { payoff: 1.0 },
+            "{e}"
+        );
+        // A factory that refuses is a failure too, with its message.
+        let e = check_learner(|_| Err("no such thing")).unwrap_err();
+        assert_eq!(
+            e.failures[0],
+            Failure::Build {
+                payoff: 1.0,
+                message: "no such thing".into()
+            }
+        );
     }
 }

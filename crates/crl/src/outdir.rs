@@ -162,10 +162,7 @@ fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), RunError> {
             dir: dir.to_owned(),
             files: files.join(", "),
         }),
-        State::Interrupted if !intent.resume => Err(RunError::Resume(format!(
-            "{} holds an interrupted run: pass --resume to finish it, or --force to start over",
-            dir.display()
-        ))),
+        State::Interrupted if !intent.resume => Err(RunError::Interrupted(dir.to_owned())),
         State::Complete if !intent.resume => Err(RunError::Exists(dir.to_owned())),
         _ => Ok(()),
     }

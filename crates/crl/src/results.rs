@@ -856,7 +856,7 @@ pub fn summarize(
     let mut summary = Summary::new(name, seed, conditions);
     summary.add_model_tests(&conds, &accs);
     if let Some(t) = humans {
-        let data = crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+        let data = crate::humans::read_table(t)?;
         let (hsum, haccs) = crate::humans::summarise(&data);
         summary.add_human_tests(&conds, &accs, &hsum, &haccs);
         summary.conditions.extend(hsum);

@@ -39,6 +39,11 @@ pub enum RunError {
     /// A run cannot be resumed.
     #[error("cannot resume: {0}")]
     Resume(String),
+    /// The output directory holds an interrupted run, and the command did not ask to resume it.
+    #[error(
+        "{0}: holds an interrupted run; to finish it, repeat the `crl run` that made it with --resume added; to start over instead, pass --force"
+    )]
+    Interrupted(PathBuf),
     /// A learner could not be built.
     #[error("condition `{condition}`: {message}")]
     Learner {
@@ -49,7 +54,13 @@ pub enum RunError {
     },
     /// The human table could not be read.
     #[error("human data: {0}")]
-    Humans(String),
+    Humans(#[from] crate::humans::HumanDataError),
+    /// `[humans].table` names a directory, not the table file.
+    #[error(
+        "human data: {}: humans.table is a directory; it must name the per-round table file written by `crl humans --table`",
+        .0.display()
+    )]
+    HumansTableIsDir(PathBuf),
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Threads(String),
@@ -469,6 +480,8 @@ pub fn run_jobs(
         total,
         hook: opts.progress.as_deref(),
     };
+    // The first report, before the first batch: the bar shows the dyads to do at once.
+    progress.advance(0);
     let cp = CheckpointCtx {
         hash: cp_hash.clone(),
         seed,
@@ -541,12 +554,9 @@ pub fn validate_jobs(
     }
     if let Some(t) = humans {
         if t.is_dir() {
-            return Err(RunError::Humans(format!(
-                "{}: humans.table is a directory; it must name the per-round table file written by `crl humans --table`",
-                t.display()
-            )));
+            return Err(RunError::HumansTableIsDir(t.to_owned()));
         }
-        crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+        crate::humans::read_table(t)?;
     }
     Ok(())
 }
@@ -656,25 +666,6 @@ struct CheckpointCtx {
 
 /// A progress hook: called with (dyads done, dyads in all) after every batch.
 pub type ProgressHook = dyn Fn(u64, u64) + Send + Sync;
-
-/// A progress bar on stderr for the command-line tools (indicatif hides it by itself when stderr
-/// is not a terminal).
-pub fn terminal_progress(prefix: &str) -> std::sync::Arc<ProgressHook> {
-    let bar = indicatif::ProgressBar::new(0);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} dyads ({elapsed})")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix(prefix.to_string());
-    std::sync::Arc::new(move |done, total| {
-        bar.set_length(total);
-        bar.set_position(done);
-        if done == total {
-            bar.finish_and_clear();
-        }
-    })
-}
 
 struct Progress<'a> {
     done: u64,
