@@ -423,3 +423,56 @@ fn command_line_sizes_keep_the_file_bounds() {
     assert!(o.stderr.len() < 2000, "{} bytes", o.stderr.len());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn usage_errors_exit_64_and_user_errors_1_leaving_2_to_internal_errors() {
+    // clap cannot parse it: its usage message, and EX_USAGE.
+    let o = crl(&["run"]);
+    assert_eq!(o.status.code(), Some(64), "{}", text(&o));
+    assert!(text(&o).contains("Usage:"), "{}", text(&o));
+    let o = crl(&["frobnicate"]);
+    assert_eq!(o.status.code(), Some(64), "{}", text(&o));
+    // Help and version are no errors.
+    assert_eq!(crl(&["--help"]).status.code(), Some(0));
+    assert_eq!(crl(&["--version"]).status.code(), Some(0));
+    // A file that does not exist: one message, exit code 1.
+    let o = crl(&["check", "/nonexistent/experiment.toml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).starts_with("error: "), "{}", text(&o));
+}
+
+#[test]
+fn replay_writes_beside_the_results_by_default_and_the_directory_still_verifies() {
+    let p = paper();
+    let d = tmp("replay-default");
+    let ds = d.to_str().unwrap();
+    let o = crl(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        ds,
+        "--dyads",
+        "1",
+        "--quiet",
+        "--record",
+        "high-dynamic:0",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = crl(&["replay", ds, "--condition", "high-dynamic", "--dyad", "0"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let page = d.join("replay-high-dynamic-0.html");
+    assert!(
+        text(&o).contains(&page.display().to_string()),
+        "{}",
+        text(&o)
+    );
+    assert!(std::fs::read_to_string(&page).unwrap().contains("<html"));
+    // The page beside the results is no file of theirs: they still verify, and a second replay
+    // asks for --force.
+    let o = crl(&["verify", ds]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = crl(&["replay", ds, "--condition", "high-dynamic", "--dyad", "0"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("--force"), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -122,7 +122,10 @@ fn a_killed_run_is_visibly_incomplete_and_resumes_to_the_same_bytes() {
     // The same command without --resume refuses to throw the interrupted run away.
     let o = run(&scaling(), &out, &["--dyads", "40"]).output().unwrap();
     assert!(
-        !o.status.success() && text(&o).contains("--resume"),
+        !o.status.success()
+            && text(&o).contains("holds an interrupted run")
+            && text(&o).contains("--resume added")
+            && !text(&o).contains("cannot resume"),
         "{}",
         text(&o)
     );
