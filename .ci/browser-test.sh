@@ -18,7 +18,7 @@ if [ ! -d "$NODE_DIR/node_modules/playwright-core" ]; then
 fi
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
-cargo build --release --locked --quiet -p crl --bin crl
+cargo build --release --locked --quiet -p crl-cli --bin crl
 ./target/release/crl run experiments/paper.toml --out "$OUT/run" --dyads 3 --record high-dynamic:1 --quiet >/dev/null
 ./target/release/crl replay "$OUT/run" --condition high-dynamic --dyad 1 --out "$OUT/replay.html"
 cp crates/crl/tests/browser/replay_check.mjs "$NODE_DIR/"

@@ -75,7 +75,7 @@ done
 sinfo
 
 # The study: a small payoff sweep, 3 shards.
-cargo build --release --locked --quiet -p crl --bin crl
+cargo build --release --locked --quiet -p crl-cli --bin crl
 cargo xtask sweep --dyads 4 --slurm "$T/study" --shards 3 --partition ci --time 00:10:00 --cpus 1 --submit | tee "$T/submit.txt"
 MERGE=$(sed -n 's/.*merge job \([0-9]*\).*/\1/p' "$T/submit.txt")
 [ -n "$MERGE" ] || { echo "no merge job id"; exit 1; }
