@@ -194,7 +194,7 @@ fn main() -> ExitCode {
     // (`crl_cli::main_with`, docs/extending.md).
     let registry = crl::Registry::builtin();
     let env = env();
-    crl_cli::finish(match &cli.task {
+    crl_cli::guarded(|| match &cli.task {
         Task::Paper(c) => study::paper(c, &env, &registry),
         Task::Ablate(c) => study::ablate(c, &env, &registry),
         Task::Sweep(c) => study::sweep(c, &env, &registry),

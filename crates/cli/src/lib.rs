@@ -151,9 +151,17 @@ pub fn install() {
         .with_writer(std::io::stderr)
         .try_init();
     std::panic::set_hook(Box::new(|info| {
+        let what = info
+            .payload_as_str()
+            .unwrap_or("a panic")
+            .replace('\n', " ");
+        let at = info
+            .location()
+            .map(|l| format!(" (at {}:{})", l.file(), l.line()))
+            .unwrap_or_default();
         let _ = writeln!(
             std::io::stderr(),
-            "error: internal error (a bug in crl; please report it): {info}"
+            "error: internal error (a bug in crl; please report it): {what}{at}"
         );
     }));
 }
@@ -223,9 +231,13 @@ where
         Ok(c) => c,
         Err(code) => return code,
     };
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        dispatch(cli.command, registry)
-    })) {
+    guarded(|| dispatch(cli.command, registry))
+}
+
+/// Run `command` and [`finish`] with its result; a panic (its one line already written by the
+/// hook of [`install`]) ends with exit code 2, the only code an internal error has.
+pub fn guarded(command: impl FnOnce() -> Result<(), CliError>) -> ExitCode {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(command)) {
         Ok(r) => finish(r),
         Err(_) => ExitCode::from(2),
     }

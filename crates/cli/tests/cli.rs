@@ -435,6 +435,28 @@ fn usage_errors_exit_64_and_user_errors_1_leaving_2_to_internal_errors() {
     // Help and version are no errors.
     assert_eq!(crl(&["--help"]).status.code(), Some(0));
     assert_eq!(crl(&["--version"]).status.code(), Some(0));
+    // An internal error (a panic injected in the finish): one line, exit code 2.
+    let d = tmp("panic");
+    let o = Command::new(env!("CARGO_BIN_EXE_crl"))
+        .args([
+            "run",
+            paper().to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .args(["--dyads", "1", "--quiet"])
+        .env("CRL_FAULT", "panic:committed")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: internal error (a bug in crl; please report it): ")
+            && err.contains("injected at committed")
+            && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
     // A file that does not exist: one message, exit code 1.
     let o = crl(&["check", "/nonexistent/experiment.toml"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));

@@ -297,12 +297,15 @@ pub fn sync_dir(dir: &Path) -> Result<(), RunError> {
 
 /// A named point of the finish where a test may inject a failure: the environment variable
 /// `CRL_FAULT=abort:POINT` aborts the process there (as a kill -9 would), `CRL_FAULT=fail:POINT`
-/// fails there as a full disk would. Unset, it costs one look-up per point.
+/// fails there as a full disk would, `CRL_FAULT=panic:POINT` panics there (as a bug would: the
+/// binary's panic hook must turn it into one line and exit code 2). Unset, it costs one look-up
+/// per point.
 pub fn fault(point: &str) -> std::io::Result<()> {
     static FAULT: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
     let f = FAULT.get_or_init(|| std::env::var("CRL_FAULT").ok());
     match f.as_deref().and_then(|f| f.split_once(':')) {
         Some(("abort", p)) if p == point => std::process::abort(),
+        Some(("panic", p)) if p == point => panic!("injected at {point}"),
         Some(("fail", p)) if p == point => Err(std::io::Error::new(
             std::io::ErrorKind::StorageFull,
             format!("no space left on device (injected at {point})"),
