@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use crl_game::{Location, Mode};
 use crl_metrics::Code;
 
+use crate::results::schema::DyadRow;
 use crate::score::{ConditionAccumulator, RoundOutcome, score_dyad};
 
 /// What can go wrong reading human data.
@@ -421,27 +422,71 @@ pub fn parse_table(path: &Path, text: &str) -> Result<HumanData, HumanDataError>
     Ok(data)
 }
 
+/// A human dyad's rounds as the metrics see them (both players' points: high + low when
+/// someone got the high payoff, nothing on a tie).
+fn outcomes(c: HumanCondition, d: &HumanDyad) -> Vec<RoundOutcome> {
+    let (high, low) = (c.high_payoff(), 1.0);
+    d.rounds
+        .iter()
+        .map(|r| RoundOutcome {
+            high_winner: r.high_winner,
+            top_taker: r.top_taker,
+            points: if r.high_winner.is_some() {
+                high + low
+            } else {
+                0.0
+            },
+        })
+        .collect()
+}
+
 /// Score a human condition with the model's metrics code.
 pub fn score_condition(c: HumanCondition, dyads: &[HumanDyad]) -> ConditionAccumulator {
     let mut acc = ConditionAccumulator::default();
-    let (high, low) = (c.high_payoff(), 1.0);
     for d in dyads {
-        let rounds: Vec<RoundOutcome> = d
-            .rounds
-            .iter()
-            .map(|r| RoundOutcome {
-                high_winner: r.high_winner,
-                top_taker: r.top_taker,
-                points: if r.high_winner.is_some() {
-                    high + low
-                } else {
-                    0.0
-                },
-            })
-            .collect();
-        acc.add(&score_dyad(&rounds, high, low));
+        acc.add(&score_dyad(&outcomes(c, d), c.high_payoff(), 1.0));
     }
     acc
+}
+
+/// The rows of the humans' `dyads.csv`, in the model's schema ([`DyadRow`]): condition order
+/// as in the summary, dyads numbered from 0 in table order with their game id, `model`
+/// `human`, and the columns of the model alone (learners, seed, reliance, timeouts, replays,
+/// convergence) empty.
+pub fn dyad_rows(data: &HumanData) -> Vec<DyadRow<'static>> {
+    let mut rows = Vec::new();
+    for (c, dyads) in data {
+        for (i, d) in dyads.iter().enumerate() {
+            let s = score_dyad(&outcomes(*c, d), c.high_payoff(), 1.0);
+            rows.push(DyadRow {
+                condition: c.name().into(),
+                dyad: i as u32,
+                game_id: d.id.clone().into(),
+                model: "human".into(),
+                mode: c.mode.as_str().into(),
+                payoff_high: c.high_payoff(),
+                payoff_low: 1.0,
+                learner_1: "".into(),
+                learner_2: "".into(),
+                seed_hi: None,
+                seed_lo: None,
+                rounds: d.rounds.len(),
+                efficiency: s.efficiency,
+                fairness: s.fairness,
+                stability: s.stability.mean(),
+                stability_encoding: s.stability.encoding.as_str().into(),
+                reliance_1: None,
+                reliance_2: None,
+                high_1: s.highs[0],
+                high_2: s.highs[1],
+                ties: s.ties,
+                timeouts: None,
+                replays: None,
+                convergence: None,
+            });
+        }
+    }
+    rows
 }
 
 /// Summary entries and accumulators of every human condition present, in summary order.

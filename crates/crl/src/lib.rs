@@ -13,6 +13,7 @@ pub mod conformance;
 pub mod humans;
 pub mod lanes;
 pub mod outdir;
+pub mod plan;
 pub mod registry;
 pub mod replay;
 pub mod results;

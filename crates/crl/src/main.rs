@@ -266,7 +266,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             opts.batch = batch;
             if let Some(sh) = shard {
-                opts.shard = crl::results::Shard::parse(&sh)?;
+                opts.shard = crl::results::Shard::parse(&sh).map_err(|e| e.to_string())?;
             }
             for r in record {
                 let (c, k) = r
@@ -333,7 +333,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             summary.add_human_tests(&[], &[], &sums, &accs);
             summary.conditions = sums;
             // Refuses the user's files or existing results without --force, before the table.
-            crl::results::write_humans(&out, &summary, &data, force).map_err(|e| e.to_string())?;
+            crl::results::write_humans(&out, &d, &summary, &data, force)
+                .map_err(|e| e.to_string())?;
             if let Some(t) = table {
                 crl::run::write_all(&t, table_text.as_bytes())
                     .map_err(|e| format!("{}: {e}", t.display()))?;
@@ -361,7 +362,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             force,
         } => {
             crl::outdir::may_write_file(&out, force).map_err(|e| e.to_string())?;
-            crl::replay::write_replay(&results, &condition, dyad, &out)?;
+            crl::replay::write_replay(&results, &condition, dyad, &out)
+                .map_err(|e| e.to_string())?;
             say(&format!(
                 "replay of {condition} dyad {dyad} in {}\n",
                 out.display()

@@ -16,7 +16,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::run::{OUTPUT_FILES, RunError};
+use crate::results::{OUTPUT_FILES, ResultsError};
 
 /// The lock file: an OS lock (`File::try_lock`) on it is held while a command writes. The lock
 /// dies with its process, so a file left by a killed run never blocks a later one.
@@ -45,8 +45,8 @@ pub enum State {
     Complete,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
+    move |source| ResultsError::Io {
         path: path.to_owned(),
         source,
     }
@@ -58,7 +58,7 @@ pub fn part(dir: &Path, name: &str) -> PathBuf {
 }
 
 /// Names that only a crl writer leaves behind as temporaries: `NAME.part` of an output, of the
-/// checkpoint or of the manifest, and the temporaries of [`crate::run::write_all`].
+/// checkpoint or of the manifest, and the temporaries of [`crate::results::write_all`].
 fn is_our_temporary(name: &str) -> bool {
     if name == LOCK || name == PENDING || name == "manifest.json.tmp" {
         return true;
@@ -70,7 +70,7 @@ fn is_our_temporary(name: &str) -> bool {
 
 /// A `trajectories/` folder holding only trajectory copies under temporary names (a merge
 /// that was not committed).
-fn only_temporaries(t: &Path) -> Result<bool, RunError> {
+fn only_temporaries(t: &Path) -> Result<bool, ResultsError> {
     if !t.is_dir() {
         return Ok(false);
     }
@@ -84,12 +84,12 @@ fn only_temporaries(t: &Path) -> Result<bool, RunError> {
 }
 
 /// The state of `dir`, from the files present.
-pub fn state(dir: &Path) -> Result<State, RunError> {
+pub fn state(dir: &Path) -> Result<State, ResultsError> {
     if !dir.exists() {
         return Ok(State::Fresh);
     }
     if !dir.is_dir() {
-        return Err(RunError::Io {
+        return Err(ResultsError::Io {
             path: dir.to_owned(),
             source: std::io::Error::other("exists and is not a directory"),
         });
@@ -128,7 +128,7 @@ pub struct Lock {
 }
 
 /// Take the lock of `dir` (creating `dir`), or refuse if another process holds it.
-pub fn lock(dir: &Path) -> Result<Lock, RunError> {
+pub fn lock(dir: &Path) -> Result<Lock, ResultsError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let p = dir.join(LOCK);
     let f = std::fs::OpenOptions::new()
@@ -139,7 +139,7 @@ pub fn lock(dir: &Path) -> Result<Lock, RunError> {
         .map_err(io(&p))?;
     match f.try_lock() {
         Ok(()) => Ok(Lock { _file: f }),
-        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::Busy(dir.to_owned())),
+        Err(std::fs::TryLockError::WouldBlock) => Err(ResultsError::Busy(dir.to_owned())),
         Err(std::fs::TryLockError::Error(e)) => Err(io(&p)(e)),
     }
 }
@@ -153,20 +153,20 @@ pub struct Intent {
     pub resume: bool,
 }
 
-fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), RunError> {
+fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), ResultsError> {
     if intent.force {
         return Ok(());
     }
     match st {
-        State::Foreign(files) => Err(RunError::Foreign {
+        State::Foreign(files) => Err(ResultsError::Foreign {
             dir: dir.to_owned(),
             files: files.join(", "),
         }),
-        State::Interrupted if !intent.resume => Err(RunError::Resume(format!(
+        State::Interrupted if !intent.resume => Err(ResultsError::Resume(format!(
             "{} holds an interrupted run: pass --resume to finish it, or --force to start over",
             dir.display()
         ))),
-        State::Complete if !intent.resume => Err(RunError::Exists(dir.to_owned())),
+        State::Complete if !intent.resume => Err(ResultsError::Exists(dir.to_owned())),
         _ => Ok(()),
     }
 }
@@ -174,7 +174,7 @@ fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), RunError> {
 /// May I write into `dir`? Refuses, before creating anything, a directory holding the user's
 /// files, results or an interrupted run that `intent` does not allow to touch; then takes the
 /// lock, rolls an interrupted finish forward, and returns the lock and the state under it.
-pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), RunError> {
+pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), ResultsError> {
     // Where a lock file exists, a live writer is reported as such before anything else.
     let lock = if dir.join(LOCK).exists() {
         lock(dir)?
@@ -203,7 +203,7 @@ pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), RunError> {
 
 /// Remove every output of ours from `dir` (outputs, their temporaries, checkpoint, manifest,
 /// commit record, recorded trajectories), leaving the user's other files alone.
-pub fn clear(dir: &Path) -> Result<(), RunError> {
+pub fn clear(dir: &Path) -> Result<(), ResultsError> {
     if !dir.exists() {
         return Ok(());
     }
@@ -246,7 +246,7 @@ pub fn clear(dir: &Path) -> Result<(), RunError> {
 /// May a command write the single file `path` (a replay page, a human table)? Never over a file
 /// of a results directory (an output, a manifest, a checkpoint, a temporary, the lock, a
 /// recorded trajectory), and over any other existing file only with `force`.
-pub fn may_write_file(path: &Path, force: bool) -> Result<(), RunError> {
+pub fn may_write_file(path: &Path, force: bool) -> Result<(), ResultsError> {
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -268,7 +268,7 @@ pub fn may_write_file(path: &Path, force: bool) -> Result<(), RunError> {
         || is_our_temporary(&name)
         || name == MANIFEST
         || name == CHECKPOINT;
-    let refuse = |why: String| RunError::Io {
+    let refuse = |why: String| ResultsError::Io {
         path: path.to_owned(),
         source: std::io::Error::other(why),
     };
@@ -288,7 +288,7 @@ pub fn may_write_file(path: &Path, force: bool) -> Result<(), RunError> {
 }
 
 /// Make renames and creations in `dir` durable.
-pub fn sync_dir(dir: &Path) -> Result<(), RunError> {
+pub fn sync_dir(dir: &Path) -> Result<(), ResultsError> {
     // Opening a directory for fsync works on Unix; elsewhere it is not needed for atomicity.
     if cfg!(unix) {
         File::open(dir)
@@ -315,7 +315,7 @@ pub fn fault(point: &str) -> std::io::Result<()> {
 }
 
 /// Write `bytes` to `path` durably (the file is created or replaced, then synced).
-pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), ResultsError> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
     fault(&name).map_err(io(path))?;
     let mut f = File::create(path).map_err(io(path))?;
@@ -329,7 +329,7 @@ pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
 /// rename, so it is whole or absent), then [`roll_forward`] renames every output into place and
 /// the record to `manifest.json`, last. Killed before the record exists, the directory is still
 /// interrupted (its checkpoint is intact); killed after, any writer completes the renames.
-pub fn commit(dir: &Path, manifest: &[u8]) -> Result<(), RunError> {
+pub fn commit(dir: &Path, manifest: &[u8]) -> Result<(), ResultsError> {
     let tmp = dir.join("manifest.json.tmp");
     write_synced(&tmp, manifest)?;
     let p = dir.join(PENDING);
@@ -342,13 +342,14 @@ pub fn commit(dir: &Path, manifest: &[u8]) -> Result<(), RunError> {
 /// Complete a committed finish: rename every output listed in the commit record whose
 /// temporary is still there, check that each listed output is in place, then rename the record
 /// to `manifest.json` and drop the checkpoint.
-pub fn roll_forward(dir: &Path) -> Result<(), RunError> {
+pub fn roll_forward(dir: &Path) -> Result<(), ResultsError> {
     let p = dir.join(PENDING);
     let text = std::fs::read_to_string(&p).map_err(io(&p))?;
-    let m: crate::results::Manifest = serde_json::from_str(&text).map_err(|e| RunError::Io {
-        path: p.clone(),
-        source: std::io::Error::other(format!("not a manifest: {e}")),
-    })?;
+    let m: crate::results::Manifest =
+        serde_json::from_str(&text).map_err(|e| ResultsError::Io {
+            path: p.clone(),
+            source: std::io::Error::other(format!("not a manifest: {e}")),
+        })?;
     for name in m.files.keys() {
         let from = part(dir, name);
         let to = dir.join(name);
@@ -356,7 +357,7 @@ pub fn roll_forward(dir: &Path) -> Result<(), RunError> {
             std::fs::rename(&from, &to).map_err(io(&from))?;
             fault(&format!("renamed:{name}")).map_err(io(&to))?;
         } else if !to.exists() {
-            return Err(RunError::Io {
+            return Err(ResultsError::Io {
                 path: to,
                 source: std::io::Error::other(
                     "listed in the commit record but missing: the directory is damaged; rerun with --force",
@@ -456,7 +457,7 @@ mod tests {
         assert!(e.contains("rounds.csv") && e.contains("--force"), "{e}");
         assert!(!d.join(LOCK).exists(), "a refusal must create nothing");
         let e = open(&d, Intent { resume: true, ..no }).unwrap_err();
-        assert!(matches!(e, RunError::Foreign { .. }));
+        assert!(matches!(e, ResultsError::Foreign { .. }));
         let (_l, st) = open(&d, Intent { force: true, ..no }).unwrap();
         assert_eq!(st, State::Foreign(vec!["rounds.csv".into()]));
         std::fs::remove_dir_all(&d).unwrap();
@@ -466,7 +467,7 @@ mod tests {
     fn a_held_lock_refuses_a_second_writer_and_dies_with_it() {
         let d = tmp("lock");
         let l = lock(&d).unwrap();
-        assert!(matches!(lock(&d), Err(RunError::Busy(_))));
+        assert!(matches!(lock(&d), Err(ResultsError::Busy(_))));
         drop(l);
         // The file stays; the lock does not.
         assert!(d.join(LOCK).exists());

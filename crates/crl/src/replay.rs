@@ -6,11 +6,12 @@
 //! CONDITION:K` or `cargo xtask conventions`), the round facts from `rounds.csv`, the condition's
 //! model and payoffs from `summary.json`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::run::trajectory_path;
+use crate::results::schema::RoundRow;
+use crate::results::{ResultsError, TrajectoryError, read_trajectory, trajectory_path};
 
 /// The page template; `__TITLE__` and `__DATA__` are filled in.
 const TEMPLATE: &str = include_str!("replay.html");
@@ -30,14 +31,10 @@ struct Payoff {
     low: f64,
 }
 
-/// One round of the page, read from `rounds.csv` (its other columns are ignored) and completed
-/// with the recorded steps.
-#[derive(Serialize, serde::Deserialize)]
+/// One round of the page: its facts from `rounds.csv` (read as [`RoundRow`]), completed with
+/// the recorded steps.
+#[derive(Serialize)]
 struct RoundOut {
-    #[serde(skip_serializing)]
-    condition: String,
-    #[serde(skip_serializing)]
-    dyad: u32,
     round: u32,
     high_at: String,
     action_1: String,
@@ -49,8 +46,88 @@ struct RoundOut {
     outcome: String,
     timeout: bool,
     /// Per step: x1, y1, hx1, hy1, x2, y2, hx2, hy2, step.
-    #[serde(default, skip_deserializing)]
     steps: Vec<[f64; 9]>,
+}
+
+impl From<RoundRow<'_>> for RoundOut {
+    fn from(r: RoundRow<'_>) -> Self {
+        Self {
+            round: r.round,
+            high_at: r.high_at.into_owned(),
+            action_1: r.action_1.into_owned(),
+            action_2: r.action_2.into_owned(),
+            state_1: r.state_1.into_owned(),
+            state_2: r.state_2.into_owned(),
+            payoff_1: r.payoff_1,
+            payoff_2: r.payoff_2,
+            outcome: r.outcome.into_owned(),
+            timeout: r.timeout,
+            steps: Vec::new(),
+        }
+    }
+}
+
+/// What can go wrong making a replay page.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The dyad's trajectory was not recorded.
+    #[error(
+        "{path}: not found; trajectories are recorded only for the dyads asked for: rerun with `crl run ... --record {condition}:{dyad}`"
+    )]
+    NotRecorded {
+        /// The trajectory file looked for.
+        path: PathBuf,
+        /// The condition.
+        condition: String,
+        /// The dyad.
+        dyad: u32,
+    },
+    /// The trajectory is not one the directory's manifest lists (left from another run).
+    #[error(
+        "{path}: not in {results}'s manifest (left from another run); rerun with `crl run ... --record {condition}:{dyad}`"
+    )]
+    NotListed {
+        /// The trajectory file.
+        path: PathBuf,
+        /// The results directory.
+        results: PathBuf,
+        /// The condition.
+        condition: String,
+        /// The dyad.
+        dyad: u32,
+    },
+    /// The trajectory's SHA-256 is not the manifest's.
+    #[error("{0}: its SHA-256 does not match the manifest's (the file was changed)")]
+    HashMismatch(PathBuf),
+    /// The results directory could not be read.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    /// The trajectory file could not be read.
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    /// The rounds, trajectory and summary do not fit together.
+    #[error("{path}: {message}")]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// What does not fit.
+        message: String,
+    },
+    /// The page could not be written.
+    #[error("{path}: {source}")]
+    Write {
+        /// The page.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+fn mismatch(path: &Path, message: impl Into<String>) -> ReplayError {
+    ReplayError::Mismatch {
+        path: path.to_owned(),
+        message: message.into(),
+    }
 }
 
 #[derive(Serialize)]
@@ -70,37 +147,41 @@ fn round5(x: f64) -> f64 {
 }
 
 /// Write the replay page of dyad `dyad` of `condition` in `results` to `out`.
-pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> Result<(), String> {
+pub fn write_replay(
+    results: &Path,
+    condition: &str,
+    dyad: u32,
+    out: &Path,
+) -> Result<(), ReplayError> {
     let traj = trajectory_path(results, condition, dyad);
     if !traj.exists() {
-        return Err(format!(
-            "{}: not found; trajectories are recorded only for the dyads asked for: rerun with `crl run ... --record {condition}:{dyad}`",
-            traj.display()
-        ));
+        return Err(ReplayError::NotRecorded {
+            path: traj,
+            condition: condition.into(),
+            dyad,
+        });
     }
     // The trajectory must be the one this directory's manifest lists: a file left by another
     // run (or an edited one) is refused rather than mixed with these rounds.
-    let m = crate::results::Manifest::read(results).map_err(|e| e.to_string())?;
+    let m = crate::results::Manifest::read(results)?;
     let key = format!(
         "{}/{}",
         crate::outdir::TRAJECTORIES,
         traj.file_name().unwrap_or_default().to_string_lossy()
     );
-    let want = m.files.get(&key).ok_or_else(|| {
-        format!(
-            "{}: not in {}'s manifest (left from another run); rerun with `crl run ... --record {condition}:{dyad}`",
-            traj.display(),
-            results.display()
-        )
-    })?;
-    let got = crate::results::file_hash(&traj).map_err(|e| e.to_string())?;
+    let Some(want) = m.files.get(&key) else {
+        return Err(ReplayError::NotListed {
+            path: traj,
+            results: results.to_owned(),
+            condition: condition.into(),
+            dyad,
+        });
+    };
+    let got = crate::results::file_hash(&traj)?;
     if &got != want {
-        return Err(format!(
-            "{}: its SHA-256 does not match the manifest's (the file was changed)",
-            traj.display()
-        ));
+        return Err(ReplayError::HashMismatch(traj));
     }
-    let t = crate::run::read_trajectory(&traj)?;
+    let t = read_trajectory(&traj)?;
     let arena = Arena {
         top: t.top,
         bottom: t.bottom,
@@ -110,19 +191,22 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
     };
     let dt = t.dt;
     let rounds_csv = results.join("rounds.csv");
-    let mut reader = csv::Reader::from_path(&rounds_csv)
-        .map_err(|e| format!("{}: {e}", rounds_csv.display()))?;
+    let csv_err = |source| ResultsError::Csv {
+        path: rounds_csv.clone(),
+        source,
+    };
+    let mut reader = csv::Reader::from_path(&rounds_csv).map_err(csv_err)?;
     let mut rounds: Vec<RoundOut> = Vec::new();
-    for row in reader.deserialize::<RoundOut>() {
-        let r = row.map_err(|e| format!("{}: {e}", rounds_csv.display()))?;
+    for row in reader.deserialize::<RoundRow>() {
+        let r = row.map_err(csv_err)?;
         if r.condition == condition && r.dyad == dyad {
-            rounds.push(r);
+            rounds.push(r.into());
         }
     }
     if rounds.is_empty() {
-        return Err(format!(
-            "{}: no rounds of condition `{condition}` dyad {dyad}",
-            rounds_csv.display()
+        return Err(mismatch(
+            &rounds_csv,
+            format!("no rounds of condition `{condition}` dyad {dyad}"),
         ));
     }
     for f in &t.rows {
@@ -130,7 +214,7 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
         let r = rounds
             .iter_mut()
             .find(|r| r.round == round)
-            .ok_or_else(|| format!("{}: round {round} is not in rounds.csv", traj.display()))?;
+            .ok_or_else(|| mismatch(&traj, format!("round {round} is not in rounds.csv")))?;
         r.steps.push([
             round5(f[2]),
             round5(f[3]),
@@ -144,22 +228,22 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
         ]);
     }
     if let Some(r) = rounds.iter().find(|r| r.steps.is_empty()) {
-        return Err(format!(
-            "{}: no trajectory for round {}",
-            traj.display(),
-            r.round
+        return Err(mismatch(
+            &traj,
+            format!("no trajectory for round {}", r.round),
         ));
     }
     let summary_path = results.join("summary.json");
-    let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
-        .map_err(|e| format!("{}: {e}", summary_path.display()))
-        .and_then(|t| {
-            serde_json::from_str(&t).map_err(|e| format!("{}: {e}", summary_path.display()))
-        })?;
+    let text = std::fs::read_to_string(&summary_path).map_err(|source| ResultsError::Io {
+        path: summary_path.clone(),
+        source,
+    })?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| mismatch(&summary_path, e.to_string()))?;
     let cond = summary["conditions"]
         .as_array()
         .and_then(|a| a.iter().find(|c| c["name"] == condition))
-        .ok_or_else(|| format!("{}: no condition `{condition}`", summary_path.display()))?;
+        .ok_or_else(|| mismatch(&summary_path, format!("no condition `{condition}`")))?;
     let data = Data {
         condition: condition.to_string(),
         dyad,
@@ -175,11 +259,14 @@ pub fn write_replay(results: &Path, condition: &str, dyad: u32, out: &Path) -> R
     };
     // `</` cannot appear inside a script element.
     let json = serde_json::to_string(&data)
-        .map_err(|e| e.to_string())?
+        .map_err(|e| mismatch(out, e.to_string()))?
         .replace("</", "<\\/");
     let title = format!("{condition}, dyad {dyad}");
     let page = TEMPLATE
         .replace("__TITLE__", &title)
         .replace("__DATA__", &json);
-    crate::run::write_all(out, page.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))
+    crate::results::write_all(out, page.as_bytes()).map_err(|source| ReplayError::Write {
+        path: out.to_owned(),
+        source,
+    })
 }

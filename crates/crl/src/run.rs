@@ -2,43 +2,33 @@
 //! order, so the bytes written do not depend on the thread count and memory does not grow with
 //! the number of rounds.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crl_adaptive::{Action, State};
-use crl_metrics::Code;
 use rayon::prelude::*;
-use serde::Serialize;
-use sha2::{Digest, Sha256};
 
 use crate::config::{ConditionSection, Experiment};
 use crate::lanes::{LANES, simulate_dyads};
 use crate::registry::Registry;
-use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
+use crate::results::ResultsError;
+use crate::results::writer::{Writers, adaptive_counts};
+use crate::score::{ConditionAccumulator, MetricSummary, score_dyad};
 use crate::seed;
 use crate::sim::{DyadRecord, TrajectoryRecorder, World, build_agents, simulate_dyad};
-use crate::summary::{ConditionSummary, PayoffJson, Summary};
+use crate::summary::Summary;
+
+// Kept here for this session so code written against the old paths still compiles; their
+// home is `crate::plan` and `crate::results`.
+pub use crate::plan::{Job, jobs_of};
+pub use crate::results::files::{OUTPUT_FILES, trajectory_path, write_all};
+pub use crate::results::trajectory::{Trajectory, read_trajectory};
+pub use crate::results::writer::outcomes;
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// Writing results failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The output directory already holds results.
-    #[error(
-        "{0}: already holds results; pass --force to overwrite (or --resume to finish an interrupted run)"
-    )]
-    Exists(PathBuf),
-    /// A run cannot be resumed.
-    #[error("cannot resume: {0}")]
-    Resume(String),
+    /// Reading or writing the results directory failed, or it refused the run.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
     /// A learner could not be built.
     #[error("condition `{condition}`: {message}")]
     Learner {
@@ -56,21 +46,6 @@ pub enum RunError {
     /// An `[adaptive.params]` table is wrong.
     #[error(transparent)]
     Params(#[from] crate::registry::ParamsError),
-    /// Another process holds the lock of the output directory.
-    #[error(
-        "{0}: another crl command is writing into this directory (it holds the lock); wait for it or choose another --out"
-    )]
-    Busy(PathBuf),
-    /// The output directory holds files that are not crl results.
-    #[error(
-        "{dir}: holds files that are not crl results ({files}); choose another directory, or pass --force to write among them (files of the same names are replaced)"
-    )]
-    Foreign {
-        /// The directory.
-        dir: PathBuf,
-        /// The user's files, comma-separated.
-        files: String,
-    },
 }
 
 /// Options of a run beyond the experiment file.
@@ -108,164 +83,6 @@ impl RunOptions {
             shard: crate::results::Shard::ALL,
         }
     }
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
-        path: path.to_owned(),
-        source,
-    }
-}
-
-/// One row of `rounds.csv`.
-#[derive(Serialize)]
-struct RoundRow<'a> {
-    condition: &'a str,
-    dyad: u32,
-    round: u32,
-    high_at: &'static str,
-    action_1: &'static str,
-    action_2: &'static str,
-    state_1: &'static str,
-    state_2: &'static str,
-    payoff_1: f64,
-    payoff_2: f64,
-    outcome: &'static str,
-    direction: &'static str,
-    steps: u32,
-    replays: u32,
-    timeout: bool,
-    /// `escape` or `standoff` for a round that timed out, empty otherwise.
-    timeout_kind: &'static str,
-}
-
-/// One row of `dyads.csv`.
-#[derive(Serialize)]
-struct DyadRow<'a> {
-    condition: &'a str,
-    dyad: u32,
-    seed: u64,
-    learner_1: &'a str,
-    learner_2: &'a str,
-    rounds: usize,
-    efficiency: f64,
-    fairness: f64,
-    stability: f64,
-    stability_encoding: &'static str,
-    reliance_1: f64,
-    reliance_2: f64,
-    high_1: usize,
-    high_2: usize,
-    ties: usize,
-    timeouts: usize,
-    replays: u32,
-    convergence: f64,
-}
-
-/// One row of `policies.csv`: a player's final `P(a|s)` and `V(s)` for one state.
-#[derive(Serialize)]
-struct PolicyRow<'a> {
-    condition: &'a str,
-    dyad: u32,
-    player: u8,
-    learner: &'a str,
-    state: &'static str,
-    p_go_high: f64,
-    p_go_low: f64,
-    p_none: f64,
-    value: f64,
-}
-
-struct Writers {
-    rounds: csv::Writer<BufWriter<Hashing>>,
-    dyads: csv::Writer<BufWriter<Hashing>>,
-    policies: csv::Writer<BufWriter<Hashing>>,
-    /// Bytes of each file that are on disk and valid, after the last flush.
-    lengths: [u64; 3],
-    /// SHA-256 of those bytes.
-    hashes: [String; 3],
-}
-
-impl Writers {
-    /// Flush all three files to the OS and record their lengths.
-    fn flush(&mut self, out: &Path) -> Result<(), RunError> {
-        for (i, (name, wr)) in [
-            ("rounds.csv", &mut self.rounds),
-            ("dyads.csv", &mut self.dyads),
-            ("policies.csv", &mut self.policies),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let p = part(out, name);
-            wr.flush().map_err(io(&p))?;
-            let h = wr.get_ref().get_ref();
-            h.f.sync_data().map_err(io(&p))?;
-            self.lengths[i] = h.f.metadata().map_err(io(&p))?.len();
-            self.hashes[i] = crate::results::hex(&h.h.clone().finalize());
-        }
-        Ok(())
-    }
-}
-
-/// Result files of a run, in the order they are written.
-pub const OUTPUT_FILES: [&str; 5] = [
-    "rounds.csv",
-    "dyads.csv",
-    "policies.csv",
-    "report.md",
-    "summary.json",
-];
-
-fn part(dir: &Path, name: &str) -> PathBuf {
-    crate::outdir::part(dir, name)
-}
-
-/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
-fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
-    [0, 1].map(|p| {
-        d.rounds
-            .iter()
-            .filter(|r| r.actions[p].is_adaptive())
-            .count()
-    })
-}
-
-/// The model's per-round records as the metrics see them.
-pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
-    d.rounds
-        .iter()
-        .map(|r| RoundOutcome {
-            high_winner: r.high_winner,
-            top_taker: r.top_taker,
-            points: r.payoffs[0] + r.payoffs[1],
-        })
-        .collect()
-}
-
-/// One condition to run, with the experiment whose parameters it uses. A study that sweeps a
-/// parameter runs several jobs whose experiments differ in that parameter.
-#[derive(Clone, Debug)]
-pub struct Job {
-    /// Parameters in force.
-    pub exp: Experiment,
-    /// The condition.
-    pub cond: ConditionSection,
-}
-
-/// The jobs of one experiment file: its conditions in order. A job's experiment holds no
-/// conditions (the job's own is `cond`): with one copy of the whole list per job, memory would
-/// grow with the square of the number of conditions.
-pub fn jobs_of(exp: &Experiment) -> Vec<Job> {
-    let mut shared = exp.clone();
-    shared.conditions = Vec::new();
-    exp.conditions
-        .iter()
-        .map(|c| Job {
-            exp: shared.clone(),
-            cond: c.clone(),
-        })
-        .collect()
 }
 
 /// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
@@ -316,7 +133,8 @@ pub fn run_jobs(
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
     use crate::outdir::{self, Intent, State};
-    use crate::results::{CSV_FILES, Checkpoint, Manifest, config_hash, resolved_configs};
+    use crate::results::writer::empty_hashes;
+    use crate::results::{Checkpoint, Manifest, config_hash, resolved_configs};
     let out = &opts.out;
     if opts.threads > crate::config::bounds::MAX_THREADS {
         return Err(RunError::Threads(format!(
@@ -359,26 +177,28 @@ pub fn run_jobs(
                 && m.humans_table == crate::results::absolute(humans)
             {
                 // Nothing to resume: the run finished. Leave it as it is.
-                return crate::results::summarize_dir(out, name, seed, jobs, humans);
+                return Ok(crate::results::summarize_dir(
+                    out, name, seed, jobs, humans,
+                )?);
             }
             if !opts.force {
-                return Err(RunError::Resume(format!(
+                return Err(RunError::from(ResultsError::Resume(format!(
                     "{}: is complete, made with another configuration, seed, dyad count, shard or human table (its manifest: seed {}, shard {}); nothing to resume: pass --force instead of --resume to replace it",
                     out.display(),
                     m.seed,
                     m.shard
-                )));
+                ))));
             }
         }
         State::Interrupted if opts.resume => {
             let cp = Checkpoint::read(out)?.ok_or_else(|| {
-                RunError::Resume(format!("{}: the checkpoint vanished", out.display()))
+                ResultsError::Resume(format!("{}: the checkpoint vanished", out.display()))
             })?;
             if cp.config_hash != cp_hash || cp.seed != seed || cp.shard != opts.shard {
-                return Err(RunError::Resume(format!(
+                return Err(RunError::from(ResultsError::Resume(format!(
                     "{}: the interrupted run used another configuration, seed, shard or --record; rerun without --resume (and with --force)",
                     out.display()
-                )));
+                ))));
             }
             cp.validate(out, jobs, opts.shard)?;
             checkpoint = Some(cp);
@@ -405,48 +225,7 @@ pub fn run_jobs(
         )
         .write(out)?;
     }
-    let headers = csv_headers();
-    let open = |i: usize| -> Result<csv::Writer<BufWriter<Hashing>>, RunError> {
-        let p = part(out, CSV_FILES[i]);
-        let (h, valid) = match &checkpoint {
-            Some(cp) => {
-                let mut f = std::fs::OpenOptions::new()
-                    .read(true)
-                    .write(true)
-                    .create(true)
-                    .truncate(false)
-                    .open(&p)
-                    .map_err(io(&p))?;
-                f.set_len(cp.lengths[i]).map_err(io(&p))?;
-                // The valid prefix must be the bytes the checkpoint hashed; reading it leaves
-                // the file at its end, where the run carries on.
-                let mut h = Sha256::new();
-                std::io::copy(&mut f, &mut h).map_err(io(&p))?;
-                if crate::results::hex(&h.clone().finalize()) != cp.hashes[i] {
-                    return Err(RunError::Resume(format!(
-                        "{}: its first {} bytes are not the ones the checkpoint recorded (the file was changed); rerun with --force to start over",
-                        p.display(),
-                        cp.lengths[i]
-                    )));
-                }
-                (Hashing { f, h }, cp.lengths[i])
-            }
-            None => (Hashing::new(File::create(&p).map_err(io(&p))?), 0),
-        };
-        let mut bw = BufWriter::with_capacity(1 << 20, h);
-        if valid == 0 {
-            bw.write_all(&headers[i]).map_err(io(&p))?;
-        }
-        Ok(csv::WriterBuilder::new().has_headers(false).from_writer(bw))
-    };
-    let mut w = Writers {
-        rounds: open(0)?,
-        dyads: open(1)?,
-        policies: open(2)?,
-        lengths: [0; 3],
-        hashes: empty_hashes(),
-    };
-    w.flush(out)?;
+    let mut w = Writers::open(out, checkpoint.as_ref())?;
     let total: u64 = jobs
         .iter()
         .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
@@ -508,7 +287,7 @@ pub fn run_jobs(
     )
     .write(out)?;
     drop(w);
-    crate::results::finish(
+    Ok(crate::results::finish(
         out,
         name,
         seed,
@@ -517,7 +296,7 @@ pub fn run_jobs(
         opts.threads,
         opts.shard,
         start_unix,
-    )
+    )?)
 }
 
 /// Check everything about a run that can be checked before it starts: every condition's
@@ -549,103 +328,6 @@ pub fn validate_jobs(
         crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
     }
     Ok(())
-}
-
-/// The SHA-256 of no bytes, for each CSV file.
-fn empty_hashes() -> [String; 3] {
-    std::array::from_fn(|_| crate::results::hex(&Sha256::new().finalize()))
-}
-
-/// The header line of each CSV file, exactly as the csv writer makes it from the row types.
-pub(crate) fn csv_headers() -> [Vec<u8>; 3] {
-    fn header<T: Serialize>(row: T) -> Vec<u8> {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.serialize(row).expect("a row serializes");
-        let bytes = w.into_inner().expect("in memory");
-        let end = bytes
-            .iter()
-            .position(|&b| b == b'\n')
-            .expect("a header line");
-        bytes[..=end].to_vec()
-    }
-    [
-        header(RoundRow {
-            condition: "",
-            dyad: 0,
-            round: 0,
-            high_at: "",
-            action_1: "",
-            action_2: "",
-            state_1: "",
-            state_2: "",
-            payoff_1: 0.0,
-            payoff_2: 0.0,
-            outcome: "",
-            direction: "",
-            steps: 0,
-            replays: 0,
-            timeout: false,
-            timeout_kind: "",
-        }),
-        header(DyadRow {
-            condition: "",
-            dyad: 0,
-            seed: 0,
-            learner_1: "",
-            learner_2: "",
-            rounds: 0,
-            efficiency: 0.0,
-            fairness: 0.0,
-            stability: 0.0,
-            stability_encoding: "",
-            reliance_1: 0.0,
-            reliance_2: 0.0,
-            high_1: 0,
-            high_2: 0,
-            ties: 0,
-            timeouts: 0,
-            replays: 0,
-            convergence: 0.0,
-        }),
-        header(PolicyRow {
-            condition: "",
-            dyad: 0,
-            player: 0,
-            learner: "",
-            state: "",
-            p_go_high: 0.0,
-            p_go_low: 0.0,
-            p_none: 0.0,
-            value: 0.0,
-        }),
-    ]
-}
-
-/// A file that hashes every byte written to it, so a checkpoint can record the SHA-256 of the
-/// valid prefix of each `.part` file without reading it back.
-pub(crate) struct Hashing {
-    f: File,
-    h: Sha256,
-}
-
-impl Hashing {
-    fn new(f: File) -> Self {
-        Self {
-            f,
-            h: Sha256::new(),
-        }
-    }
-}
-
-impl Write for Hashing {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        let n = self.f.write(b)?;
-        self.h.update(&b[..n]);
-        Ok(n)
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.f.flush()
-    }
 }
 
 struct CheckpointCtx {
@@ -741,9 +423,11 @@ fn run_condition(
             .collect();
         results.sort_by_key(|(r, _)| r.dyad);
         for (d, rec) in &results {
-            write_dyad(cond, d, w, &opts.out)?;
+            w.write_dyad(cond, d, &opts.out)?;
             if let Some(rec) = rec {
-                write_trajectory(&opts.out, cond, &world, d, rec)?;
+                crate::results::trajectory::write_trajectory(
+                    &opts.out, &cond.name, d.dyad, &world, rec,
+                )?;
             }
         }
         w.flush(&opts.out)?;
@@ -783,136 +467,6 @@ fn simulate_chunked(
         .collect()
 }
 
-/// Where the recorded trajectory of a dyad is written.
-pub fn trajectory_path(out: &Path, condition: &str, dyad: u32) -> PathBuf {
-    out.join("trajectories")
-        .join(format!("{condition}-dyad{dyad}.csv"))
-}
-
-fn write_trajectory(
-    out: &Path,
-    cond: &ConditionSection,
-    world: &World,
-    d: &DyadRecord,
-    rec: &TrajectoryRecorder,
-) -> Result<(), RunError> {
-    let path = trajectory_path(out, &cond.name, d.dyad);
-    let dir = path.parent().expect("has a parent");
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let mut s = String::with_capacity(rec.rows.len() * 96);
-    // The arena geometry first, as comments, so a trajectory file can be drawn on its own.
-    let a = &world.arena;
-    s += &format!(
-        "# top={},{} bottom={},{} reach_radius={} tie_radius={} body_radius={} dt={}\n",
-        a.top.x,
-        a.top.y,
-        a.bottom.x,
-        a.bottom.y,
-        a.reach_radius,
-        a.tie_radius,
-        world.contact_distance / 2.0,
-        world.dt
-    );
-    s += "round,step,x1,y1,hx1,hy1,x2,y2,hx2,hy2\n";
-    for (round, step, p) in &rec.rows {
-        s += &format!(
-            "{round},{step},{},{},{},{},{},{},{},{}\n",
-            p[0].position.x,
-            p[0].position.y,
-            p[0].heading.x,
-            p[0].heading.y,
-            p[1].position.x,
-            p[1].position.y,
-            p[1].heading.x,
-            p[1].heading.y
-        );
-    }
-    write_all(&path, s.as_bytes()).map_err(io(&path))
-}
-
-fn write_dyad(
-    cond: &ConditionSection,
-    d: &DyadRecord,
-    w: &mut Writers,
-    out: &Path,
-) -> Result<(), RunError> {
-    let csv_err = |name: &str| {
-        let p = part(out, name);
-        move |e: csv::Error| RunError::Io {
-            path: p,
-            source: std::io::Error::other(e),
-        }
-    };
-    for r in &d.rounds {
-        w.rounds
-            .serialize(RoundRow {
-                condition: &cond.name,
-                dyad: d.dyad,
-                round: r.round,
-                high_at: r.high_at.as_str(),
-                action_1: r.actions[0].as_str(),
-                action_2: r.actions[1].as_str(),
-                state_1: r.states[0].as_str(),
-                state_2: r.states[1].as_str(),
-                payoff_1: r.payoffs[0],
-                payoff_2: r.payoffs[1],
-                outcome: Code::of_player(r.high_winner).as_str(),
-                direction: Code::of_player(r.top_taker).as_str(),
-                steps: r.steps,
-                replays: r.replays,
-                timeout: r.timeout,
-                timeout_kind: r.timeout_kind.map_or("", |k| k.as_str()),
-            })
-            .map_err(csv_err("rounds.csv"))?;
-    }
-    let score = score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low);
-    let n = d.rounds.len();
-    let adaptive = adaptive_counts(d);
-    let timeouts = d.rounds.iter().filter(|r| r.timeout).count();
-    let replays: u32 = d.rounds.iter().map(|r| r.replays).sum();
-    w.dyads
-        .serialize(DyadRow {
-            condition: &cond.name,
-            dyad: d.dyad,
-            seed: d.seed,
-            learner_1: &d.learners[0],
-            learner_2: &d.learners[1],
-            rounds: n,
-            efficiency: score.efficiency,
-            fairness: score.fairness,
-            stability: score.stability.mean(),
-            stability_encoding: score.stability.encoding.as_str(),
-            reliance_1: crl_metrics::adaptive_reliance(adaptive[0], n),
-            reliance_2: crl_metrics::adaptive_reliance(adaptive[1], n),
-            high_1: score.highs[0],
-            high_2: score.highs[1],
-            ties: score.ties,
-            timeouts,
-            replays,
-            convergence: d.convergence,
-        })
-        .map_err(csv_err("dyads.csv"))?;
-    for (p, snap) in d.snapshots.iter().enumerate() {
-        for s in State::ALL {
-            let pr = snap.policy[s.index()];
-            w.policies
-                .serialize(PolicyRow {
-                    condition: &cond.name,
-                    dyad: d.dyad,
-                    player: p as u8 + 1,
-                    learner: &d.learners[p],
-                    state: s.as_str(),
-                    p_go_high: pr[Action::GoHigh.index()],
-                    p_go_low: pr[Action::GoLow.index()],
-                    p_none: pr[Action::None.index()],
-                    value: snap.values[s.index()],
-                })
-                .map_err(csv_err("policies.csv"))?;
-        }
-    }
-    Ok(())
-}
-
 /// Metrics of a condition run in memory without writing anything (tests, sweeps of dt).
 pub fn condition_metrics(
     exp: &Experiment,
@@ -948,39 +502,6 @@ pub fn condition_metrics(
     Ok((acc.metrics(), acc))
 }
 
-impl ConditionSummary {
-    /// The summary entry of a model condition.
-    pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
-        let learners = match c.model {
-            crate::config::Model::ReactiveOnly => vec!["none".to_string(), "none".to_string()],
-            _ => learners.to_vec(),
-        };
-        let payoff = PayoffJson {
-            high: c.payoff.high,
-            low: c.payoff.low,
-        };
-        Self::from_acc(
-            c.name.clone(),
-            c.model.as_str().to_owned(),
-            c.model.mode().as_str().to_owned(),
-            learners,
-            payoff,
-            c.rounds,
-            c.dyads,
-            acc,
-        )
-    }
-}
-
-/// Flush helper for writers that are not csv.
-pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("part");
-    let mut f = File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    std::fs::rename(tmp, path)
-}
-
 /// Simulate dyad `d` of a job exactly as a run does (same seed, same streams), in memory.
 pub fn simulate_one<O: crate::sim::StepObserver>(
     job: &Job,
@@ -992,72 +513,6 @@ pub fn simulate_one<O: crate::sim::StepObserver>(
     let agents = build_agents(&job.exp, &job.cond, registry)?;
     let s = seed::dyad_seed(job.exp.experiment.seed, &job.cond.name, d as u64);
     Ok(simulate_dyad(&world, agents, job.cond.rounds, d, s, obs))
-}
-
-/// A recorded trajectory file read back: the arena it was recorded in and every row.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trajectory {
-    /// Top spot centre.
-    pub top: [f64; 2],
-    /// Bottom spot centre.
-    pub bottom: [f64; 2],
-    /// Reach radius.
-    pub reach_radius: f64,
-    /// Tie radius.
-    pub tie_radius: f64,
-    /// Body radius.
-    pub body_radius: f64,
-    /// Time step, s.
-    pub dt: f64,
-    /// Rows: round, step, x1, y1, hx1, hy1, x2, y2, hx2, hy2.
-    pub rows: Vec<[f64; 10]>,
-}
-
-/// Read a trajectory file written by a run with `--record`; errors name the file and line.
-pub fn read_trajectory(path: &Path) -> Result<Trajectory, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let get = |k: &str| -> Vec<f64> {
-        header
-            .split_whitespace()
-            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
-            .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
-            .unwrap_or_default()
-    };
-    let pair = |k: &str| -> Result<[f64; 2], String> {
-        let v = get(k);
-        (v.len() == 2)
-            .then(|| [v[0], v[1]])
-            .ok_or_else(|| format!("{}:1: the header lacks `{k}=x,y`", path.display()))
-    };
-    let one = |k: &str| {
-        get(k)
-            .first()
-            .copied()
-            .ok_or_else(|| format!("{}:1: the header lacks `{k}=`", path.display()))
-    };
-    let mut rows = Vec::new();
-    for (i, line) in lines.skip(1).enumerate() {
-        let f: Vec<f64> = line
-            .split(',')
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 3))?;
-        let row: [f64; 10] = f
-            .try_into()
-            .map_err(|_| format!("{}:{}: expected 10 fields", path.display(), i + 3))?;
-        rows.push(row);
-    }
-    Ok(Trajectory {
-        top: pair("top")?,
-        bottom: pair("bottom")?,
-        reach_radius: one("reach_radius")?,
-        tie_radius: one("tie_radius")?,
-        body_radius: one("body_radius")?,
-        dt: one("dt")?,
-        rows,
-    })
 }
 
 #[cfg(test)]
@@ -1072,32 +527,5 @@ mod tests {
         assert_eq!(batch_dyads(0, 5), 1);
         assert_eq!(batch_dyads(usize::MAX, 1), ROUNDS_PER_BATCH as u32);
         assert!(batch_dyads(usize::MAX, 60) as u64 * 60 <= ROUNDS_PER_BATCH);
-    }
-
-    #[test]
-    fn jobs_share_no_condition_list_and_resolve_as_before() {
-        let mut text = String::new();
-        for i in 0..50 {
-            text += &format!(
-                "[[condition]]\nname = \"c{i}\"\nmodel = \"crl\"\npayoff = {{ high = 4, low = 1 }}\nrounds = 5\ndyads = 2\n"
-            );
-        }
-        let exp = Experiment::from_str_at(&text, Path::new("t.toml"), &[]).unwrap();
-        let jobs = jobs_of(&exp);
-        assert_eq!(jobs.len(), 50);
-        assert!(jobs.iter().all(|j| j.exp.conditions.is_empty()));
-        // The resolved configuration (and so the config hash) is that of full copies.
-        let full: Vec<Job> = exp
-            .conditions
-            .iter()
-            .map(|c| Job {
-                exp: exp.clone(),
-                cond: c.clone(),
-            })
-            .collect();
-        assert_eq!(
-            crate::results::resolved_configs(&jobs),
-            crate::results::resolved_configs(&full)
-        );
     }
 }

@@ -416,7 +416,7 @@ H, tie-corrected; p from chi-squared with groups - 1 degrees of freedom.
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         let mut text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
         text.push('\n');
-        crate::run::write_all(&dir.join("summary.json"), text.as_bytes())
+        crate::results::write_all(&dir.join("summary.json"), text.as_bytes())
     }
 
     /// A readable table of the conditions.

@@ -34,6 +34,15 @@ pub enum StudyError {
     /// A figure.
     #[error(transparent)]
     Figure(#[from] figures::FigureError),
+    /// A results directory.
+    #[error(transparent)]
+    Results(#[from] crl::results::ResultsError),
+    /// A replay page.
+    #[error(transparent)]
+    Replay(#[from] crl::replay::ReplayError),
+    /// A trajectory file.
+    #[error(transparent)]
+    Trajectory(#[from] crl::results::TrajectoryError),
     /// Anything else, with its message.
     #[error("{0}")]
     Other(String),
@@ -125,7 +134,7 @@ pub fn paper(
     let summary = crl::run_experiment(&exp, registry, &ro)?;
     figures::paper_figure(&summary, &opts.out.join("paper.svg"))?;
     if let Some(d) = dynamic {
-        let traj = crl::run::trajectory_path(&opts.out, &d, 0);
+        let traj = crl::results::trajectory_path(&opts.out, &d, 0);
         let rounds = read_rounds(&opts.out.join("rounds.csv"), &d, 0)?;
         let high_at_top = rounds.first().map(|r| r.high_at == "top").unwrap_or(true);
         let title = format!(
@@ -416,7 +425,7 @@ pub fn conventions(
     )?;
     for &d in dyads {
         let page = opts.out.join(replay_page(condition, d));
-        crl::replay::write_replay(&opts.out, condition, d, &page).map_err(StudyError::Other)?;
+        crl::replay::write_replay(&opts.out, condition, d, &page)?;
     }
     Ok(summary)
 }
@@ -426,27 +435,16 @@ pub fn replay_page(condition: &str, dyad: u32) -> String {
     format!("replay-{condition}-dyad{dyad}.html")
 }
 
-/// A row of `rounds.csv` as the studies read it back.
-#[derive(Clone, Debug, serde::Deserialize)]
-pub struct RoundCsv {
-    /// Condition.
-    pub condition: String,
-    /// Dyad.
-    pub dyad: u32,
-    /// Round.
-    pub round: u32,
-    /// `top` or `bottom`.
-    pub high_at: String,
-    /// Player 1's action.
-    pub action_1: String,
-    /// Player 2's action.
-    pub action_2: String,
-    /// Outcome code.
-    pub outcome: String,
-}
+/// A row of `rounds.csv` as the studies read it back: the one schema crl writes it with.
+pub type RoundCsv = crl::results::schema::RoundRow<'static>;
 
 fn csv_err(path: &Path) -> impl Fn(csv::Error) -> StudyError + '_ {
-    move |e| StudyError::Other(format!("{}: {e}", path.display()))
+    move |source| {
+        StudyError::Results(crl::results::ResultsError::Csv {
+            path: path.to_owned(),
+            source,
+        })
+    }
 }
 
 /// The rounds of one dyad from `rounds.csv`.
@@ -477,7 +475,7 @@ pub fn write_learning_curve(out: &Path) -> Result<Vec<(String, Vec<(u32, MeanSe)
         let ci = match order.iter().position(|c| *c == row.condition) {
             Some(i) => i,
             None => {
-                order.push(row.condition.clone());
+                order.push(row.condition.to_string());
                 order.len() - 1
             }
         };
@@ -510,7 +508,7 @@ pub fn top_view_of(
     high_at_top: bool,
     title: String,
 ) -> Result<TopView, StudyError> {
-    let t = crl::run::read_trajectory(path).map_err(StudyError::Other)?;
+    let t = crl::results::read_trajectory(path)?;
     let mut paths = [Vec::new(), Vec::new()];
     for f in t.rows.iter().filter(|f| f[0] as u32 == round) {
         paths[0].push((f[2], f[3]));

@@ -1,0 +1,192 @@
+//! `crl merge`: shard directories into one, byte-identical to a single run.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use super::schema::{DyadRow, PolicyRow, RoundRow, header};
+use super::{CSV_FILES, Manifest, ResultsError, Shard, bad, csv_err, finish, io, now_unix, verify};
+use crate::plan::Job;
+use crate::summary::Summary;
+
+/// A row of one condition.
+trait OfCondition: Serialize + DeserializeOwned + Default {
+    fn condition(&self) -> &str;
+}
+
+impl OfCondition for RoundRow<'_> {
+    fn condition(&self) -> &str {
+        &self.condition
+    }
+}
+
+impl OfCondition for DyadRow<'_> {
+    fn condition(&self) -> &str {
+        &self.condition
+    }
+}
+
+impl OfCondition for PolicyRow<'_> {
+    fn condition(&self) -> &str {
+        &self.condition
+    }
+}
+
+/// Merge file `name` of the shards (in shard order) into `out` as `name.part`, read and written
+/// in its schema type `T`: each shard's file is ordered by job, then dyad, so every job's rows
+/// are taken shard by shard.
+fn merge_file<T: OfCondition>(
+    out: &Path,
+    shards: &[&PathBuf],
+    name: &str,
+    jobs: &[Job],
+) -> Result<(), ResultsError> {
+    let target = crate::outdir::part(out, name);
+    let want = header::<T>();
+    let mut per_shard: Vec<BTreeMap<String, Vec<T>>> = Vec::new();
+    for dir in shards {
+        let p = dir.join(name);
+        let mut r = csv::Reader::from_path(&p).map_err(csv_err(&p))?;
+        let h = r.byte_headers().map_err(csv_err(&p))?;
+        let mut line = h.iter().collect::<Vec<_>>().join(&b","[..]);
+        line.push(b'\n');
+        if line != want {
+            return Err(bad(&p, "its header is not the header crl writes"));
+        }
+        let mut rows: BTreeMap<String, Vec<T>> = BTreeMap::new();
+        for row in r.deserialize::<T>() {
+            let row = row.map_err(csv_err(&p))?;
+            rows.entry(row.condition().to_string())
+                .or_default()
+                .push(row);
+        }
+        per_shard.push(rows);
+    }
+    let mut file = std::io::BufWriter::new(std::fs::File::create(&target).map_err(io(&target))?);
+    // The header even when no shard has a row.
+    std::io::Write::write_all(&mut file, &want).map_err(io(&target))?;
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(file);
+    for j in jobs {
+        for rows in &per_shard {
+            for row in rows.get(&j.cond.name).into_iter().flatten() {
+                w.serialize(row).map_err(csv_err(&target))?;
+            }
+        }
+    }
+    let f = w
+        .into_inner()
+        .map_err(|e| bad(&target, e.to_string()))?
+        .into_inner()
+        .map_err(|e| io(&target)(e.into_error()))?;
+    f.sync_all().map_err(io(&target))
+}
+
+/// Merge shard directories into `out`: the CSV rows of every condition in shard order, then the
+/// summary, report and manifest, byte-identical to a single run of the same configuration and
+/// seed. Every shard is verified first ([`verify`]: its hashes, its conditions, every dyad of
+/// its slice); shards of different configurations or seeds, and a missing, duplicated or
+/// incomplete shard, are refused, naming it. `out` is opened as every results directory is
+/// ([`crate::outdir::open`]) and may not be one of the shards.
+pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, ResultsError> {
+    if shards.is_empty() {
+        return Err(bad(out, "no shard directories given"));
+    }
+    let mut manifests = Vec::new();
+    for d in shards {
+        verify(d).map_err(|e| bad(d, format!("not a valid shard: {e}")))?;
+        manifests.push((d.clone(), Manifest::read(d)?));
+    }
+    let first = manifests[0].1.clone();
+    if first.resolved_config.is_empty() {
+        return Err(bad(
+            &manifests[0].0,
+            "holds human results, not a run's shard",
+        ));
+    }
+    let n = first.shard.count;
+    let mut by_index: BTreeMap<u32, PathBuf> = BTreeMap::new();
+    for (d, m) in &manifests {
+        if m.config_hash != first.config_hash
+            || m.seed != first.seed
+            || m.humans_table != first.humans_table
+        {
+            return Err(bad(
+                d,
+                format!(
+                    "configuration, human table or seed differs from {}",
+                    manifests[0].0.display()
+                ),
+            ));
+        }
+        if m.shard.count != n {
+            return Err(bad(
+                d,
+                format!(
+                    "is shard {} but {} is of {n}",
+                    m.shard,
+                    manifests[0].0.display()
+                ),
+            ));
+        }
+        if let Some(prev) = by_index.insert(m.shard.index, d.clone()) {
+            return Err(bad(
+                d,
+                format!("shard {} is given twice (also {})", m.shard, prev.display()),
+            ));
+        }
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|i| !by_index.contains_key(i))
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(out, format!("missing shard(s) {}", missing.join(", "))));
+    }
+    if let Ok(o) = std::fs::canonicalize(out) {
+        for d in shards {
+            if std::fs::canonicalize(d).is_ok_and(|s| s == o) {
+                return Err(bad(
+                    out,
+                    "is one of the shards; merge into another directory",
+                ));
+            }
+        }
+    }
+    let (_lock, _) = crate::outdir::open(
+        out,
+        crate::outdir::Intent {
+            force,
+            resume: false,
+        },
+    )?;
+    crate::outdir::clear(out)?;
+    let jobs = first.jobs(&manifests[0].0)?;
+    let shard_dirs: Vec<&PathBuf> = by_index.values().collect();
+    merge_file::<RoundRow>(out, &shard_dirs, CSV_FILES[0], &jobs)?;
+    merge_file::<DyadRow>(out, &shard_dirs, CSV_FILES[1], &jobs)?;
+    merge_file::<PolicyRow>(out, &shard_dirs, CSV_FILES[2], &jobs)?;
+    // Recorded trajectories come along.
+    for (dir, m) in &manifests {
+        for t in m.files.keys().filter(|k| k.starts_with("trajectories/")) {
+            // Under a temporary name until the commit renames it.
+            let to = crate::outdir::part(out, t);
+            let parent = to.parent().unwrap_or(out);
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+            std::fs::copy(dir.join(t), &to).map_err(io(&to))?;
+        }
+    }
+    finish(
+        out,
+        &first.experiment,
+        first.seed,
+        &jobs,
+        first.humans_table.as_deref(),
+        first.threads,
+        Shard::ALL,
+        now_unix(),
+    )
+}

@@ -1,0 +1,349 @@
+//! The summary of a results directory computed from its CSV files themselves, the finish of a
+//! run (summary, report, manifest, commit) and the results of `crl humans`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crl_game::TimeoutKind;
+use crl_metrics::{Code, DyadStability};
+
+use super::schema::{DyadRow, RoundRow};
+use super::{
+    HUMANS_FILES, Manifest, OUTPUT_FILES, ResultsError, Shard, absolute, bad, csv_err, now_unix,
+    resolved_configs, trajectory_names,
+};
+use crate::config::ConditionSection;
+use crate::plan::Job;
+use crate::score::ConditionAccumulator;
+use crate::summary::{ConditionSummary, PayoffJson, Summary};
+
+/// Rebuild every job's accumulator from the CSV files of a directory (`rounds` and `dyads` are
+/// the paths, `.part` or final).
+pub fn accumulate(
+    rounds: &Path,
+    dyads: &Path,
+    jobs: &[Job],
+) -> Result<Vec<ConditionAccumulator>, ResultsError> {
+    let index: BTreeMap<&str, usize> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.cond.name.as_str(), i))
+        .collect();
+    let mut accs = vec![ConditionAccumulator::default(); jobs.len()];
+    let find = |p: &Path, c: &str| {
+        index
+            .get(c)
+            .copied()
+            .ok_or_else(|| bad(p, format!("condition `{c}` is not in the configuration")))
+    };
+    let mut r = csv::Reader::from_path(dyads).map_err(csv_err(dyads))?;
+    for row in r.deserialize::<DyadRow>() {
+        let d = row.map_err(csv_err(dyads))?;
+        let a = &mut accs[find(dyads, &d.condition)?];
+        a.efficiency.push(d.efficiency);
+        a.fairness.push(d.fairness);
+        a.reliance.extend(d.reliance_1);
+        a.reliance.extend(d.reliance_2);
+        a.timeouts += d.timeouts.unwrap_or(0) as u64;
+        a.replays += d.replays.unwrap_or(0) as u64;
+    }
+    // Stability from the per-round codes, dyad by dyad.
+    let mut r = csv::Reader::from_path(rounds).map_err(csv_err(rounds))?;
+    let mut cur: Option<(usize, u32)> = None;
+    let (mut out, mut dir) = (Vec::new(), Vec::new());
+    let flush = |key: Option<(usize, u32)>,
+                 out: &mut Vec<Code>,
+                 dir: &mut Vec<Code>,
+                 accs: &mut Vec<ConditionAccumulator>| {
+        if let Some((j, _)) = key {
+            let s = DyadStability::new(out, dir);
+            accs[j].stability.extend_from_slice(&s.values);
+            if s.encoding == crl_metrics::Encoding::Direction {
+                accs[j].direction_kept += 1;
+            }
+        }
+        out.clear();
+        dir.clear();
+    };
+    for row in r.deserialize::<RoundRow>() {
+        let row = row.map_err(csv_err(rounds))?;
+        let key = (find(rounds, &row.condition)?, row.dyad);
+        if cur != Some(key) {
+            flush(cur, &mut out, &mut dir, &mut accs);
+            cur = Some(key);
+        }
+        let code =
+            |s: &str| Code::parse(s).ok_or_else(|| bad(rounds, format!("code `{s}`: A, B or T")));
+        out.push(code(&row.outcome)?);
+        dir.push(code(&row.direction)?);
+        let a = &mut accs[key.0];
+        match (row.timeout, TimeoutKind::parse(&row.timeout_kind)) {
+            (true, Some(TimeoutKind::Escape)) => a.escapes += 1,
+            (true, Some(TimeoutKind::Standoff)) => a.standoffs += 1,
+            (false, None) if row.timeout_kind.is_empty() => {}
+            _ => {
+                return Err(bad(
+                    rounds,
+                    format!(
+                        "timeout {} with timeout_kind `{}`: a timed-out round is `escape` or `standoff`, any other round empty",
+                        row.timeout, row.timeout_kind
+                    ),
+                ));
+            }
+        }
+    }
+    flush(cur, &mut out, &mut dir, &mut accs);
+    Ok(accs)
+}
+
+/// The summary of a directory's CSV files (and the human comparison), the one code path for
+/// every `summary.json`.
+pub fn summarize(
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    rounds: &Path,
+    dyads: &Path,
+    humans: Option<&Path>,
+) -> Result<Summary, ResultsError> {
+    let accs = accumulate(rounds, dyads, jobs)?;
+    let conditions = jobs
+        .iter()
+        .zip(&accs)
+        .map(|(j, a)| ConditionSummary::new(&j.cond, j.exp.learners_for(&j.cond), a))
+        .collect();
+    let conds: Vec<ConditionSection> = jobs.iter().map(|j| j.cond.clone()).collect();
+    let mut summary = Summary::new(name, seed, conditions);
+    summary.add_model_tests(&conds, &accs);
+    if let Some(t) = humans {
+        let data = crate::humans::read_table(t)?;
+        let (hsum, haccs) = crate::humans::summarise(&data);
+        summary.add_human_tests(&conds, &accs, &hsum, &haccs);
+        summary.conditions.extend(hsum);
+    }
+    Ok(summary)
+}
+
+/// [`summarize`] of the final `rounds.csv` and `dyads.csv` of a results directory.
+pub fn summarize_dir(
+    dir: &Path,
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    humans: Option<&Path>,
+) -> Result<Summary, ResultsError> {
+    summarize(
+        name,
+        seed,
+        jobs,
+        &dir.join("rounds.csv"),
+        &dir.join("dyads.csv"),
+        humans,
+    )
+}
+
+/// Finish a run atomically: `rounds.csv`, `dyads.csv` and `policies.csv` are complete as
+/// `.part` files; the summary is computed from them, `report.md.part` and
+/// `summary.json.part` are written beside them, and [`crate::outdir::commit`] writes the
+/// manifest as the commit record and renames everything into place, `manifest.json` last.
+#[allow(clippy::too_many_arguments)]
+pub fn finish(
+    dir: &Path,
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    humans: Option<&Path>,
+    threads: usize,
+    shard: Shard,
+    start_unix: u64,
+) -> Result<Summary, ResultsError> {
+    use crate::outdir::{part, write_synced};
+    let summary = summarize(
+        name,
+        seed,
+        jobs,
+        &part(dir, "rounds.csv"),
+        &part(dir, "dyads.csv"),
+        humans,
+    )?;
+    write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
+    write_synced(&part(dir, "summary.json"), &summary_json(&summary)?)?;
+    let mut outputs: Vec<String> = OUTPUT_FILES.map(String::from).to_vec();
+    outputs.extend(trajectory_names(dir)?);
+    let m = Manifest::new(
+        dir,
+        name,
+        seed,
+        threads,
+        shard,
+        resolved_configs(jobs),
+        absolute(humans),
+        start_unix,
+        &outputs,
+    )?;
+    crate::outdir::commit(dir, &m.to_json()?)?;
+    Ok(summary)
+}
+
+fn summary_json(s: &Summary) -> Result<Vec<u8>, ResultsError> {
+    let mut text = serde_json::to_string_pretty(s)
+        .map_err(|e| bad(Path::new("summary.json"), e.to_string()))?;
+    text.push('\n');
+    Ok(text.into_bytes())
+}
+
+/// Write the results of `crl humans` into `dir` the way every results directory is written:
+/// under the directory's lock, refusing the user's files or existing results without `force`,
+/// and finished atomically with a manifest (`data` is recorded as its human table).
+pub fn write_humans(
+    dir: &Path,
+    humans: &crate::humans::HumanData,
+    summary: &Summary,
+    data: &Path,
+    force: bool,
+) -> Result<(), ResultsError> {
+    use crate::outdir::{Intent, part, write_synced};
+    let (_lock, _) = crate::outdir::open(
+        dir,
+        Intent {
+            force,
+            resume: false,
+        },
+    )?;
+    crate::outdir::clear(dir)?;
+    let dyads = part(dir, "dyads.csv");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for row in crate::humans::dyad_rows(humans) {
+        w.serialize(row).map_err(csv_err(&dyads))?;
+    }
+    let bytes = w.into_inner().map_err(|e| bad(&dyads, e.to_string()))?;
+    // No dyad at all still gives the header.
+    let bytes = if bytes.is_empty() {
+        super::schema::header::<DyadRow>()
+    } else {
+        bytes
+    };
+    write_synced(&dyads, &bytes)?;
+    write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
+    write_synced(&part(dir, "summary.json"), &summary_json(summary)?)?;
+    let outputs = HUMANS_FILES.map(String::from);
+    let m = Manifest::new(
+        dir,
+        "humans",
+        0,
+        1,
+        Shard::ALL,
+        Vec::new(),
+        absolute(Some(data)),
+        now_unix(),
+        &outputs,
+    )?;
+    crate::outdir::commit(dir, &m.to_json()?)
+}
+
+impl ConditionSummary {
+    /// The summary entry of a model condition.
+    pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
+        let learners = match c.model {
+            crate::config::Model::ReactiveOnly => vec!["none".to_string(), "none".to_string()],
+            _ => learners.to_vec(),
+        };
+        let payoff = PayoffJson {
+            high: c.payoff.high,
+            low: c.payoff.low,
+        };
+        Self::from_acc(
+            c.name.clone(),
+            c.model.as_str().to_owned(),
+            c.model.mode().as_str().to_owned(),
+            learners,
+            payoff,
+            c.rounds,
+            c.dyads,
+            acc,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Experiment;
+
+    fn csv_of<T: serde::Serialize>(rows: &[T]) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r).unwrap();
+        }
+        w.into_inner().unwrap()
+    }
+
+    #[test]
+    fn escapes_and_standoffs_are_counted_from_rounds_csv() {
+        let exp = Experiment::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+            &[],
+        )
+        .unwrap();
+        let jobs = crate::plan::jobs_of(&exp);
+        let dir = std::env::temp_dir().join(format!("crl-results-kinds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (rounds, dyads) = (dir.join("rounds.csv"), dir.join("dyads.csv"));
+        let row = |c: &'static str, d: u32, r: u32, timeout: bool, kind: &'static str| RoundRow {
+            condition: c.into(),
+            dyad: d,
+            round: r,
+            high_at: "top".into(),
+            outcome: "T".into(),
+            direction: "T".into(),
+            timeout,
+            timeout_kind: kind.into(),
+            ..Default::default()
+        };
+        std::fs::write(
+            &rounds,
+            csv_of(&[
+                row("high-dynamic", 0, 1, true, "escape"),
+                row("high-dynamic", 0, 2, true, "escape"),
+                row("high-dynamic", 0, 3, false, ""),
+                row("high-dynamic", 1, 1, true, "standoff"),
+                row("low-dynamic", 0, 1, true, "escape"),
+            ]),
+        )
+        .unwrap();
+        let dyad = |c: &'static str, timeouts: usize| DyadRow {
+            condition: c.into(),
+            fairness: 1.0,
+            reliance_1: Some(0.0),
+            reliance_2: Some(0.0),
+            timeouts: Some(timeouts),
+            replays: Some(0),
+            ..Default::default()
+        };
+        std::fs::write(
+            &dyads,
+            csv_of(&[
+                dyad("high-dynamic", 2),
+                dyad("high-dynamic", 1),
+                dyad("low-dynamic", 1),
+            ]),
+        )
+        .unwrap();
+        let accs = accumulate(&rounds, &dyads, &jobs).unwrap();
+        let at = |name: &str| &accs[jobs.iter().position(|j| j.cond.name == name).unwrap()];
+        let kinds = |name: &str| (at(name).timeouts, at(name).escapes, at(name).standoffs);
+        assert_eq!(kinds("high-dynamic"), (3, 2, 1));
+        assert_eq!(kinds("low-dynamic"), (1, 1, 0));
+        assert_eq!(kinds("high-ballistic"), (0, 0, 0));
+        // A kind on a round that did not time out, none on one that did, or an unknown word.
+        for (timeout, kind) in [(false, "escape"), (true, ""), (true, "stand-off")] {
+            std::fs::write(&rounds, csv_of(&[row("high-dynamic", 0, 1, timeout, kind)])).unwrap();
+            let e = accumulate(&rounds, &dyads, &jobs).unwrap_err().to_string();
+            assert!(
+                e.contains("rounds.csv") && e.contains("`escape` or `standoff`"),
+                "{e}"
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,266 @@
+//! `crl verify`: a results directory re-checked against its manifest, hashes and rows.
+
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+use super::schema::{DyadRow, PolicyRow, RoundRow};
+use super::{
+    CSV_FILES, HUMANS_FILES, Manifest, OUTPUT_FILES, ResultsError, bad, config_hash, csv_err,
+    file_hash, io, trajectory_names,
+};
+
+/// Re-check a results directory against its manifest: the manifest itself (its digest, so no
+/// field was edited, and every output it must list), the SHA-256 of every listed file, no
+/// recorded trajectory left unlisted, and for a run the rows themselves: every condition of
+/// the configuration, every dyad of the manifest's shard exactly once and in order with its
+/// seed, and each dyad's rounds and policies. Returns the files checked.
+pub fn verify(dir: &Path) -> Result<Vec<String>, ResultsError> {
+    let m = Manifest::read(dir)?;
+    let mp = Manifest::path(dir);
+    if m.digest != m.compute_digest() {
+        return Err(bad(
+            &mp,
+            "its digest does not match its contents: the manifest was edited or damaged",
+        ));
+    }
+    if m.config_hash != config_hash(&m.resolved_config) {
+        return Err(bad(&mp, "config_hash does not match resolved_config"));
+    }
+    let required: &[&str] = if m.resolved_config.is_empty() {
+        &HUMANS_FILES
+    } else {
+        &OUTPUT_FILES
+    };
+    for r in required {
+        if !m.files.contains_key(*r) {
+            return Err(bad(&mp, format!("lists no `{r}`: an entry was removed")));
+        }
+    }
+    for name in m.files.keys() {
+        let known = required.contains(&name.as_str())
+            || name
+                .strip_prefix("trajectories/")
+                .is_some_and(|t| !t.is_empty() && !t.contains('/') && !t.contains(".."));
+        if !known {
+            return Err(bad(
+                &mp,
+                format!("lists `{name}`, which is not an output of crl"),
+            ));
+        }
+    }
+    for t in trajectory_names(dir)? {
+        if !m.files.contains_key(&t) {
+            return Err(bad(
+                &dir.join(&t),
+                "is not in the manifest (left from another run?)",
+            ));
+        }
+    }
+    let mut checked = Vec::new();
+    for (name, want) in &m.files {
+        let p = dir.join(name);
+        if !p.exists() {
+            return Err(bad(&p, "listed in the manifest but missing"));
+        }
+        let got = file_hash(&p)?;
+        if &got != want {
+            return Err(ResultsError::HashMismatch {
+                path: p,
+                got,
+                want: want.clone(),
+            });
+        }
+        checked.push(name.clone());
+    }
+    if !m.resolved_config.is_empty() {
+        check_rows(dir, &m)?;
+    }
+    Ok(checked)
+}
+
+/// A row that belongs to one dyad of one condition.
+trait Keyed: serde::de::DeserializeOwned {
+    fn key(&self) -> (&str, u32);
+}
+
+impl Keyed for RoundRow<'_> {
+    fn key(&self) -> (&str, u32) {
+        (&self.condition, self.dyad)
+    }
+}
+
+impl Keyed for PolicyRow<'_> {
+    fn key(&self) -> (&str, u32) {
+        (&self.condition, self.dyad)
+    }
+}
+
+/// Rows of a file grouped by (condition, dyad) in file order, with their counts; a key seen
+/// again after another is refused (a file is ordered by condition, then dyad).
+fn groups<T: Keyed>(p: &Path) -> Result<Vec<(String, u32, u64)>, ResultsError> {
+    let mut r = csv::Reader::from_path(p).map_err(csv_err(p))?;
+    let mut out: Vec<(String, u32, u64)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for (i, row) in r.deserialize::<T>().enumerate() {
+        let row = row.map_err(csv_err(p))?;
+        let (condition, dyad) = row.key();
+        match out.last_mut() {
+            Some(last) if last.0 == condition && last.1 == dyad => last.2 += 1,
+            _ => {
+                if !seen.insert((condition.to_string(), dyad)) {
+                    return Err(bad(
+                        p,
+                        format!(
+                            "line {}: rows of condition `{}` dyad {} are split",
+                            i + 2,
+                            condition,
+                            dyad
+                        ),
+                    ));
+                }
+                out.push((condition.to_string(), dyad, 1));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The rows of a run's CSV files against its manifest (see [`verify`]).
+fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
+    let mp = Manifest::path(dir);
+    let jobs = m.jobs(dir)?;
+    let mut expected: Vec<(&str, u32)> = Vec::new();
+    for j in &jobs {
+        if j.exp.experiment.seed != m.seed || j.exp.experiment.name != m.experiment {
+            return Err(bad(
+                &mp,
+                format!(
+                    "seed {} or experiment `{}` differs from its resolved configuration's",
+                    m.seed, m.experiment
+                ),
+            ));
+        }
+        for d in m.shard.range(j.cond.dyads) {
+            expected.push((j.cond.name.as_str(), d));
+        }
+    }
+    let headers = super::writer::csv_headers();
+    for (name, h) in CSV_FILES.iter().zip(&headers) {
+        let p = dir.join(name);
+        let mut first = Vec::with_capacity(h.len());
+        let f = std::fs::File::open(&p).map_err(io(&p))?;
+        BufReader::new(f)
+            .take(h.len() as u64)
+            .read_to_end(&mut first)
+            .map_err(io(&p))?;
+        if &first != h {
+            return Err(bad(&p, "its header is not the header crl writes"));
+        }
+    }
+    let dp = dir.join("dyads.csv");
+    let mut r = csv::Reader::from_path(&dp).map_err(csv_err(&dp))?;
+    let mut rounds_of = Vec::with_capacity(expected.len());
+    for (i, row) in r.deserialize::<DyadRow>().enumerate() {
+        let k = row.map_err(csv_err(&dp))?;
+        let Some(&(c, d)) = expected.get(i) else {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: condition `{}` dyad {} is beyond the {} dyads of shard {}",
+                    i + 2,
+                    k.condition,
+                    k.dyad,
+                    expected.len(),
+                    m.shard
+                ),
+            ));
+        };
+        if k.condition != c || k.dyad != d {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: expected condition `{c}` dyad {d}, found condition `{}` dyad {}",
+                    i + 2,
+                    k.condition,
+                    k.dyad
+                ),
+            ));
+        }
+        if k.seed() != Some(crate::seed::dyad_seed(m.seed, c, d as u64)) {
+            return Err(bad(
+                &dp,
+                format!(
+                    "line {}: the seed of `{c}` dyad {d} is not the one seed {} gives",
+                    i + 2,
+                    m.seed
+                ),
+            ));
+        }
+        rounds_of.push(k.rounds as u64);
+    }
+    if rounds_of.len() < expected.len() {
+        let (c, d) = expected[rounds_of.len()];
+        return Err(bad(
+            &dp,
+            format!(
+                "has {} dyads, shard {} has {}: condition `{c}` dyad {d} is missing",
+                rounds_of.len(),
+                m.shard,
+                expected.len()
+            ),
+        ));
+    }
+    let per_dyad_policies = 2 * crl_adaptive::State::ALL.len() as u64;
+    for (name, want) in [
+        ("rounds.csv", None),
+        ("policies.csv", Some(per_dyad_policies)),
+    ] {
+        let p = dir.join(name);
+        let g = if want.is_some() {
+            groups::<PolicyRow>(&p)?
+        } else {
+            groups::<RoundRow>(&p)?
+        };
+        let got: Vec<(&str, u32)> = g.iter().map(|(c, d, _)| (c.as_str(), *d)).collect();
+        // Dyads with no counted round have no rows in rounds.csv.
+        let want_keys: Vec<(&str, u32)> = expected
+            .iter()
+            .zip(&rounds_of)
+            .filter(|(_, n)| want.is_some() || **n > 0)
+            .map(|(k, _)| *k)
+            .collect();
+        if got != want_keys {
+            let at = got
+                .iter()
+                .zip(&want_keys)
+                .position(|(a, b)| a != b)
+                .unwrap_or(got.len().min(want_keys.len()));
+            let what = match (got.get(at), want_keys.get(at)) {
+                (Some(g), Some(w)) => format!(
+                    "condition `{}` dyad {} where `{}` dyad {} belongs",
+                    g.0, g.1, w.0, w.1
+                ),
+                (None, Some(w)) => format!("condition `{}` dyad {} is missing", w.0, w.1),
+                (Some(g), None) => format!("condition `{}` dyad {} is extra", g.0, g.1),
+                (None, None) => "differs".into(),
+            };
+            return Err(bad(
+                &p,
+                format!("does not cover the dyads of dyads.csv: {what}"),
+            ));
+        }
+        let wants: Vec<u64> = match want {
+            Some(n) => vec![n; want_keys.len()],
+            None => rounds_of.iter().copied().filter(|n| *n > 0).collect(),
+        };
+        for ((c, d, n), w) in g.iter().zip(wants) {
+            if *n != w {
+                return Err(bad(
+                    &p,
+                    format!("condition `{c}` dyad {d} has {n} rows, not {w}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
