@@ -289,12 +289,32 @@ pub fn sweep(
             registry,
             &opts.run_options(&opts.out),
         )?;
-        let mut g = String::from("condition,settings\n");
-        for (j, l) in jobs.iter().zip(&labels) {
-            g += &format!("{},\"{}\"\n", j.cond.name, l.replace('"', "\"\""));
+        // One column per factor (its value at the point), beside all settings in one string.
+        let grid_csv = opts.out.join("grid.csv");
+        let csv_e = |source| {
+            StudyError::Results(crl::results::ResultsError::Csv {
+                path: grid_csv.clone(),
+                source,
+            })
+        };
+        let mut g = csv::Writer::from_writer(Vec::new());
+        let mut head = vec!["condition".to_string(), "settings".to_string()];
+        head.extend(axes.iter().map(|a| a.key.clone()));
+        g.write_record(&head).map_err(csv_e)?;
+        for ((j, l), point) in jobs.iter().zip(&labels).zip(grid_points(&axes)) {
+            let mut row = vec![j.cond.name.clone(), l.clone()];
+            row.extend(
+                point
+                    .iter()
+                    .map(|kv| kv.split_once('=').map_or("", |(_, v)| v).to_string()),
+            );
+            g.write_record(&row).map_err(csv_e)?;
         }
-        crl::run::write_all(&opts.out.join("grid.csv"), g.as_bytes())
-            .map_err(|e| StudyError::Other(e.to_string()))?;
+        let g = g
+            .into_inner()
+            .map_err(|e| StudyError::Other(format!("{}: {e}", grid_csv.display())))?;
+        crl::results::write_all(&grid_csv, &g)
+            .map_err(|e| StudyError::Other(format!("{}: {e}", grid_csv.display())))?;
         // The grid's points run through the first factor slowest: point i has the first factor's
         // value i / rest and the other factors' values i % rest, one line per the latter.
         let rest: usize = axes[1..].iter().map(|a| a.values.len()).product();

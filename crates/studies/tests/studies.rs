@@ -150,7 +150,8 @@ fn payoff_sweep_and_parameter_grid() {
     assert_eq!(s.conditions.len(), 4);
     let grid = std::fs::read_to_string(g.out.join("grid.csv")).unwrap();
     assert!(
-        grid.contains("grid-04,\"reactive.avoid.k=4 body.dt=0.001\""),
+        grid.starts_with("condition,settings,reactive.avoid.k,body.dt\n")
+            && grid.contains("\ngrid-04,reactive.avoid.k=4 body.dt=0.001,4,0.001\n"),
         "{grid}"
     );
     // x is the first factor, one line per value of the second.
