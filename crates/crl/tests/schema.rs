@@ -124,7 +124,8 @@ fn a_changed_file_is_a_hash_mismatch_not_an_io_error() {
     std::fs::copy(&t, &t2).unwrap();
     verify(&d).unwrap();
     let mut text = std::fs::read_to_string(&t2).unwrap();
-    text.push_str(&text.lines().last().unwrap().to_string());
+    let last = text.lines().last().unwrap().to_owned();
+    text.push_str(&last);
     text.push('\n');
     std::fs::write(&t2, &text).unwrap();
     let e = verify(&d).unwrap_err();
