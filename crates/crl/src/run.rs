@@ -37,9 +37,6 @@ pub enum RunError {
         /// The registry's message.
         message: String,
     },
-    /// The human table could not be read.
-    #[error("human data: {0}")]
-    Humans(String),
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Threads(String),
@@ -320,12 +317,13 @@ pub fn validate_jobs(
     }
     if let Some(t) = humans {
         if t.is_dir() {
-            return Err(RunError::Humans(format!(
-                "{}: humans.table is a directory; it must name the per-round table file written by `crl humans --table`",
-                t.display()
-            )));
+            return Err(ResultsError::Invalid {
+                path: t.to_owned(),
+                message: "humans.table is a directory; it must name the per-round table file written by `crl humans --table`".into(),
+            }
+            .into());
         }
-        crate::humans::read_table(t).map_err(|e| RunError::Humans(e.to_string()))?;
+        crate::humans::read_table(t).map_err(ResultsError::from)?;
     }
     Ok(())
 }
