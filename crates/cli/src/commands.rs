@@ -134,7 +134,7 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
     summary.add_human_tests(&[], &[], &sums, &accs);
     summary.conditions = sums;
     // Refuses the user's files or existing results without --force, before the table.
-    crl::results::write_humans(out, &summary, data, a.force)?;
+    crl::results::write_humans(out, &d, &summary, data, a.force)?;
     if let Some(t) = &a.table {
         crl::run::write_all(t, table_text.as_bytes()).map_err(|source| CliError::Write {
             path: t.clone(),
@@ -171,8 +171,7 @@ pub fn replay(a: &ReplayArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| default_replay_path(&a.results, &a.condition, a.dyad));
     crl::outdir::may_write_file(&out, a.force)?;
-    crl::replay::write_replay(&a.results, &a.condition, a.dyad, &out)
-        .map_err(|e| CliError::Replay(e.to_string()))?;
+    crl::replay::write_replay(&a.results, &a.condition, a.dyad, &out)?;
     say(&format!(
         "replay of {} dyad {} in {}\n",
         a.condition,

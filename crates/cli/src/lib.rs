@@ -97,9 +97,12 @@ pub enum CliError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The results directory refused or failed (a write, a verify, a merge).
+    #[error(transparent)]
+    Results(#[from] Box<crl::results::ResultsError>),
     /// The replay page.
-    #[error("{0}")]
-    Replay(String),
+    #[error(transparent)]
+    Replay(#[from] crl::replay::ReplayError),
     /// A study.
     #[error(transparent)]
     Study(Box<crl_studies::StudyError>),
@@ -114,6 +117,12 @@ pub enum CliError {
 impl From<crl::ConfigError> for CliError {
     fn from(e: crl::ConfigError) -> Self {
         CliError::Config(Box::new(e))
+    }
+}
+
+impl From<crl::results::ResultsError> for CliError {
+    fn from(e: crl::results::ResultsError) -> Self {
+        CliError::Results(Box::new(e))
     }
 }
 
