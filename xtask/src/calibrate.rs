@@ -2,10 +2,13 @@
 //! `crl_studies::calibrate`, where it is tested).
 
 use std::path::PathBuf;
-use std::process::ExitCode;
+
+use std::fmt::Write as _;
 
 use clap::Args;
 use crl_studies::calibrate::{CalibrateArgs, calibrate};
+
+use crl_cli::{CliError, say};
 
 use crate::{Common, options, root};
 
@@ -47,7 +50,7 @@ fn git_commit() -> String {
     if dirty { format!("{head}-dirty") } else { head }
 }
 
-pub(crate) fn run(c: &CalibrateCli) -> ExitCode {
+pub(crate) fn run(c: &CalibrateCli, registry: &crl::Registry) -> Result<(), CliError> {
     let abs = |p: &PathBuf| {
         if p.is_absolute() {
             p.clone()
@@ -71,51 +74,59 @@ pub(crate) fn run(c: &CalibrateCli) -> ExitCode {
     };
     let mut o = options("calibrate", &c.common, false);
     o.progress = None;
-    let registry = crl::Registry::builtin();
-    match calibrate(&args, &o, &registry) {
-        Ok(r) => {
-            for (name, role, n) in &r.patterns {
-                println!("{name} ({role:?}): met by {n} design settings");
-            }
-            for (a, met) in &r.anchors {
-                println!(
-                    "anchor {a}: meets {}",
-                    if met.is_empty() {
-                        "none".into()
-                    } else {
-                        met.join(", ")
-                    }
-                );
-            }
-            match &r.recommended {
-                Some(set) => println!(
-                    "{} settings meet every calibrate pattern; recommended: {}",
-                    r.region,
-                    set.join(" ")
-                ),
-                None => println!(
-                    "no setting meets every calibrate pattern; in tension (never met together): {}",
-                    if r.in_tension.is_empty() {
-                        "none pairwise (see tension.csv)".into()
-                    } else {
-                        r.in_tension
-                            .iter()
-                            .map(|(a, b)| format!("{a} / {b}"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    }
-                ),
-            }
-            println!(
-                "{} settings x {} seeds: {} runs ({} now), {} dyad-runs, {:.1} s",
-                r.settings,
-                r.seeds.len(),
-                r.runs,
-                r.runs_done_now,
-                r.dyad_runs,
-                r.seconds
-            );
-            println!(
+    let r = calibrate(&args, &o, registry)?;
+    let mut text = String::new();
+    {
+        for (name, role, n) in &r.patterns {
+            writeln!(text, "{name} ({role:?}): met by {n} design settings")
+                .expect("writing to a String cannot fail");
+        }
+        for (a, met) in &r.anchors {
+            writeln!(
+                text,
+                "anchor {a}: meets {}",
+                if met.is_empty() {
+                    "none".into()
+                } else {
+                    met.join(", ")
+                }
+            )
+            .expect("writing to a String cannot fail");
+        }
+        match &r.recommended {
+            Some(set) => writeln!(
+                text,
+                "{} settings meet every calibrate pattern; recommended: {}",
+                r.region,
+                set.join(" ")
+            ),
+            None => writeln!(
+                text,
+                "no setting meets every calibrate pattern; in tension (never met together): {}",
+                if r.in_tension.is_empty() {
+                    "none pairwise (see tension.csv)".into()
+                } else {
+                    r.in_tension
+                        .iter()
+                        .map(|(a, b)| format!("{a} / {b}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ),
+        }
+        .expect("writing to a String cannot fail");
+        writeln!(
+            text,
+            "{} settings x {} seeds: {} runs ({} now), {} dyad-runs, {:.1} s",
+            r.settings,
+            r.seeds.len(),
+            r.runs,
+            r.runs_done_now,
+            r.dyad_runs,
+            r.seconds
+        )
+        .expect("writing to a String cannot fail");
+        writeln!(text,
                 "results in {} (settings.csv, region.csv, validate.csv, tension.csv, figures/region.svg{}, calibrate.json)",
                 r.out.display(),
                 if r.recommended.is_some() {
@@ -123,12 +134,7 @@ pub(crate) fn run(c: &CalibrateCli) -> ExitCode {
                 } else {
                     ""
                 }
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+            ).expect("writing to a String cannot fail");
     }
+    say(&text)
 }

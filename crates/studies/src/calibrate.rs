@@ -278,36 +278,29 @@ pub struct Outputs {
     pub tests: BTreeMap<(String, String, String), f64>,
 }
 
-/// A condition's value of one metric by name.
-fn metric_value(c: &crl::summary::ConditionSummary, m: &str) -> Option<MeanSe> {
-    match m {
-        "efficiency" => Some(c.efficiency),
-        "fairness" => Some(c.fairness),
-        "stability" => Some(c.stability),
-        "adaptive_reliance" => Some(c.adaptive_reliance),
-        _ => None,
-    }
-}
-
 impl Outputs {
     /// The outputs of one replicate's summaries, each under its experiment's name.
     pub fn from_summaries<'a>(runs: impl IntoIterator<Item = (&'a str, &'a Summary)>) -> Self {
         let mut o = Outputs::default();
         for (e, s) in runs {
             for c in &s.conditions {
-                for m in crate::sensitivity::METRICS {
-                    if let Some(v) = metric_value(c, m) {
-                        o.values.insert(format!("{e}/{}/{m}", c.name), v);
-                    }
+                for m in crl_metrics::Metric::ALL {
+                    o.values
+                        .insert(format!("{e}/{}/{}", c.name, m.as_str()), c.metric(m));
                 }
                 o.ratios
                     .push((format!("{e}/{}", c.name), c.payoff.high / c.payoff.low));
             }
-            for t in s.tests.iter().filter(|t| t.test == "mann-whitney") {
+            // Each metric's test on its own sample (stability: the pooled windows of the original
+            // analysis), so the dyad-level test beside it does not overwrite it.
+            for t in s.tests.iter().filter(|t| {
+                t.test == crl_metrics::stats::TestKind::MannWhitney
+                    && t.sample == t.metric.sample().unit()
+            }) {
                 if let [a, b] = &t.groups[..] {
                     let (a, b) = (format!("{e}/{a}"), format!("{e}/{b}"));
                     let (a, b) = if a <= b { (a, b) } else { (b, a) };
-                    o.tests.insert((t.metric.clone(), a, b), t.p);
+                    o.tests.insert((t.metric.as_str().to_owned(), a, b), t.p);
                 }
             }
         }
