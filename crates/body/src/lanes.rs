@@ -340,8 +340,9 @@ pub fn contact_lanes<const W: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Reads, SimRng, noise_terms, resolve_contact, sense};
+    use crate::{Reads, noise_terms, resolve_contact, sense};
     use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64Mcg as SimRng;
 
     const W: usize = 8;
 

@@ -20,9 +20,6 @@ pub use physics::{
     resolve_bodies, step_body, step_damped,
 };
 
-/// The random number generator every stochastic part of the toolkit takes by injection.
-pub type SimRng = rand_pcg::Pcg64Mcg;
-
 /// Position and heading of a body.
 ///
 /// The heading is kept as a unit vector rather than an angle: mirrored starts then stay exactly
@@ -341,12 +338,12 @@ impl Reads {
 /// Always inlined: left to the compiler, whether the step loop inlines it (and the sampler in
 /// it) changed with unrelated edits, by a tenth of a step's instructions.
 #[inline(always)]
-pub fn sense(
+pub fn sense<R: Rng + ?Sized>(
     pose: &Pose,
     emitters: [DVec2; 3],
     reads: Reads,
     p: &SensorParams,
-    rng: &mut SimRng,
+    rng: &mut R,
 ) -> Percept {
     let inv_range = p.range.recip();
     let zero = SensorPair::default();
@@ -373,7 +370,7 @@ pub fn sense(
 /// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r (an
 /// unread pair is 0 and its term 0, so it stays 0).
 #[inline(always)]
-fn add_noise(x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
+fn add_noise<R: Rng + ?Sized>(x: Percept, reads: Reads, p: &SensorParams, rng: &mut R) -> Percept {
     let n = noise_terms(reads, p, rng);
     let add = |s: SensorPair, n: SensorPair| SensorPair {
         left: s.left + n.left,
@@ -389,7 +386,7 @@ fn add_noise(x: Percept, reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Pe
 /// The noise [`sense`] adds to each read sensor, `sigma * n` with `n` standard normal, drawn in
 /// the order high l/r, low l/r, agent l/r; 0 for the pairs not read (which take no draws).
 #[inline(always)]
-pub fn noise_terms(reads: Reads, p: &SensorParams, rng: &mut SimRng) -> Percept {
+pub fn noise_terms<R: Rng + ?Sized>(reads: Reads, p: &SensorParams, rng: &mut R) -> Percept {
     let mut draw = |read: bool, sigma: f64| {
         if read {
             let nl: f64 = rng.sample(StandardNormal);
@@ -438,6 +435,7 @@ fn separated(a: DVec2, b: DVec2, d: DVec2, dist2: f64, min_distance: f64) -> (DV
 mod tests {
     use super::*;
     use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg as SimRng;
     use std::f64::consts::PI;
 
     fn close(a: f64, b: f64) {

@@ -4,20 +4,19 @@
 
 use std::path::Path;
 
+use crl::compose::{build_agents, world};
 use crl::config::ConditionSection;
-use crl::lanes::{Isa, simulate_dyads_on};
-use crl::sim::{World, build_agents, simulate_dyad};
 use crl::{Experiment, Registry};
 use crl_body::{
     DriveParams, Pose, Reads, SensorParams, WheelCommand, fast_atan2, sense, step_drive,
 };
 use crl_game::{Arena, Layout, Location, Payoffs, judge};
 use crl_reactive::{Braitenberg, Inhibition, Preset, ReactiveController, fast_exp2};
+use crl_sim::lanes::{Isa, simulate_dyads_on};
+use crl_sim::{SimRng, World, simulate_dyad};
 use divan::{Bencher, black_box, counter::ItemsCount};
 use glam::DVec2;
 use rand::SeedableRng;
-
-type SimRng = crl_body::SimRng;
 
 fn main() {
     divan::main();
@@ -37,7 +36,7 @@ fn high_dynamic() -> (Experiment, ConditionSection, World) {
         .find(|c| c.name == "high-dynamic")
         .expect("paper.toml has high-dynamic")
         .clone();
-    let world = World::new(&exp, &cond);
+    let world = world(&exp, &cond);
     (exp, cond, world)
 }
 
@@ -131,7 +130,7 @@ fn rules_no_reach(bencher: Bencher) {
 fn dyad_per_agent_step(bencher: Bencher, dyad: u32) {
     let (exp, cond, world) = high_dynamic();
     let registry = Registry::builtin();
-    let seed = crl::seed::dyad_seed(exp.experiment.seed, &cond.name, dyad as u64);
+    let seed = crl_sim::seed::dyad_seed(exp.experiment.seed, &cond.name, dyad as u64);
     let run = || {
         let agents = build_agents(&exp, &cond, &registry).expect("built-in learners");
         simulate_dyad(&world, agents, cond.rounds, dyad, seed, &mut ())
@@ -155,7 +154,7 @@ fn dyads_side_by_side_per_agent_step(bencher: Bencher, isa: &str) {
         .map(|d| {
             (
                 d,
-                crl::seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+                crl_sim::seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
             )
         })
         .collect();

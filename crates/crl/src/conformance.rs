@@ -15,7 +15,7 @@ use crl_adaptive::{Action, ActorCriticParams, Learner, State, Transition};
 use crl_game::Payoffs;
 use rand::{Rng, SeedableRng};
 
-use crate::registry::{LearnerContext, Registry};
+use crate::registry::{LearnerContext, Registry, RegistryError};
 use crate::seed::SimRng;
 
 /// Rounds each check plays.
@@ -30,7 +30,7 @@ type Trace = Vec<(Action, [[f64; 3]; 3])>;
 /// Run the conformance check on the learner built by `make`. Returns every failure found.
 pub fn check_learner<F>(make: F) -> Result<(), Vec<String>>
 where
-    F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String>,
+    F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, RegistryError>,
 {
     let mut failures = Vec::new();
     for &high in &PAYOFFS {
@@ -42,7 +42,7 @@ where
             player: 0,
         };
         let run = |seed: u64| -> Result<Trace, String> {
-            let mut l = make(&cx)?;
+            let mut l = make(&cx).map_err(|e| e.to_string())?;
             let mut rng = SimRng::seed_from_u64(seed);
             let mut env = SimRng::seed_from_u64(seed ^ 0xABCD);
             let mut s = State::Tie;

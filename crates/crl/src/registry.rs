@@ -29,19 +29,77 @@ pub struct LearnerContext<'a> {
 impl LearnerContext<'_> {
     /// Deserialize the learner's parameter table into `T` (its defaults when absent); unknown keys
     /// are refused when `T` denies them.
-    pub fn parse<T: for<'de> Deserialize<'de> + Default>(&self) -> Result<T, String> {
+    pub fn parse<T: for<'de> Deserialize<'de> + Default>(&self) -> Result<T, LearnerError> {
         match self.params {
             None => Ok(T::default()),
             Some(t) => toml::Value::Table(t.clone())
                 .try_into()
-                .map_err(|e: toml::de::Error| e.to_string().trim_end().to_string()),
+                .map_err(|e: toml::de::Error| {
+                    LearnerError::Table(e.to_string().trim_end().to_owned())
+                }),
         }
     }
 }
 
+/// Why a learner factory refused to build a learner from its parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LearnerError {
+    /// The parameter table does not deserialize (a wrong type, an unknown key).
+    #[error("{0}")]
+    Table(String),
+    /// A parameter outside its range.
+    #[error("`{key}` = {value}: {expected}")]
+    OutOfRange {
+        /// The parameter's key.
+        key: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range it must be in, in words.
+        expected: &'static str,
+    },
+    /// Any other refusal, in the factory's own words (a user's factory may return a `String`
+    /// with `?` or `.into()`).
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<String> for LearnerError {
+    fn from(s: String) -> Self {
+        LearnerError::Other(s)
+    }
+}
+
+impl From<&str> for LearnerError {
+    fn from(s: &str) -> Self {
+        LearnerError::Other(s.to_owned())
+    }
+}
+
+/// Why [`Registry::make`] built no learner.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RegistryError {
+    /// No learner is registered under the name.
+    #[error("unknown learner `{name}`; registered: {registered}")]
+    UnknownLearner {
+        /// The name asked for.
+        name: String,
+        /// The registered names, comma-separated.
+        registered: String,
+    },
+    /// The learner's factory refused.
+    #[error("learner `{name}`: {source}")]
+    Learner {
+        /// The learner.
+        name: String,
+        /// Its factory's reason.
+        #[source]
+        source: LearnerError,
+    },
+}
+
 /// Builds one fresh learner for one agent of one dyad.
 pub type LearnerFactory =
-    Box<dyn Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String> + Send + Sync>;
+    Box<dyn Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, LearnerError> + Send + Sync>;
 
 /// Learners by name.
 pub struct Registry {
@@ -72,12 +130,13 @@ pub enum ParamsError {
         allowed: String,
     },
     /// The learner refused its parameters.
-    #[error("`adaptive.params.{learner}`: {message}")]
+    #[error("`adaptive.params.{learner}`: {source}")]
     Value {
         /// The learner.
         learner: String,
-        /// Its factory's message.
-        message: String,
+        /// Its factory's reason.
+        #[source]
+        source: LearnerError,
     },
 }
 
@@ -134,11 +193,15 @@ impl Default for EpsilonParams {
     }
 }
 
-fn unit(name: &str, x: f64) -> Result<f64, String> {
-    if (0.0..=1.0).contains(&x) {
-        Ok(x)
+fn unit(key: &'static str, value: f64) -> Result<f64, LearnerError> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(value)
     } else {
-        Err(format!("`{name}` = {x}: a number in [0, 1]"))
+        Err(LearnerError::OutOfRange {
+            key,
+            value,
+            expected: "a number in [0, 1]",
+        })
     }
 }
 
@@ -161,7 +224,11 @@ impl Registry {
         r.register_with_params("q-softmax", &["alpha", "gamma", "tau"], |cx| {
             let p: SoftmaxParams = cx.parse()?;
             if !(p.tau.is_finite() && p.tau > 0.0) {
-                return Err(format!("`tau` = {}: a finite number > 0", p.tau));
+                return Err(LearnerError::OutOfRange {
+                    key: "tau",
+                    value: p.tau,
+                    expected: "a finite number > 0",
+                });
             }
             Ok(Box::new(QLearning::new(QLearningParams {
                 alpha: unit("alpha", p.alpha)?,
@@ -190,7 +257,10 @@ impl Registry {
     /// Register (or replace) a learner under `name` that takes no `[adaptive.params.<name>]`.
     pub fn register<F>(&mut self, name: &str, factory: F)
     where
-        F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
+        F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, LearnerError>
+            + Send
+            + Sync
+            + 'static,
     {
         self.register_with_params(name, &[], factory);
     }
@@ -199,7 +269,10 @@ impl Registry {
     /// `[adaptive.params.<name>]` (any other key is refused by [`Registry::check_params`]).
     pub fn register_with_params<F>(&mut self, name: &str, keys: &[&str], factory: F)
     where
-        F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
+        F: Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, LearnerError>
+            + Send
+            + Sync
+            + 'static,
     {
         self.factories.insert(name.to_owned(), Box::new(factory));
         self.keys.insert(
@@ -247,9 +320,9 @@ impl Registry {
                 player: 0,
             };
             let f = &self.factories[name];
-            f(&cx).map_err(|message| ParamsError::Value {
+            f(&cx).map_err(|source| ParamsError::Value {
                 learner: name.clone(),
-                message,
+                source,
             })?;
         }
         Ok(())
@@ -266,14 +339,22 @@ impl Registry {
     }
 
     /// Build a learner by name.
-    pub fn make(&self, name: &str, cx: &LearnerContext<'_>) -> Result<Box<dyn Learner>, String> {
-        let f = self.factories.get(name).ok_or_else(|| {
-            format!(
-                "unknown learner `{name}`; registered: {}",
-                self.names().join(", ")
-            )
-        })?;
-        f(cx).map_err(|e| format!("learner `{name}`: {e}"))
+    pub fn make(
+        &self,
+        name: &str,
+        cx: &LearnerContext<'_>,
+    ) -> Result<Box<dyn Learner>, RegistryError> {
+        let f = self
+            .factories
+            .get(name)
+            .ok_or_else(|| RegistryError::UnknownLearner {
+                name: name.to_owned(),
+                registered: self.names().join(", "),
+            })?;
+        f(cx).map_err(|source| RegistryError::Learner {
+            name: name.to_owned(),
+            source,
+        })
     }
 }
 

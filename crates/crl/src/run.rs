@@ -12,13 +12,16 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+use crate::compose::{build_agents, world};
 use crate::config::{ConditionSection, Experiment};
-use crate::lanes::{LANES, simulate_dyads};
 use crate::registry::Registry;
-use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
-use crate::seed;
-use crate::sim::{DyadRecord, TrajectoryRecorder, World, build_agents, simulate_dyad};
+use crate::score::{ConditionAccumulator, score_dyad};
+use crate::simulate::adaptive_counts;
+pub use crate::simulate::{
+    ROUNDS_PER_BATCH, batch_dyads, condition_metrics, outcomes, simulate_chunked, simulate_one,
+};
 use crate::summary::{ConditionSummary, PayoffJson, Summary};
+use crl_sim::{DyadRecord, TrajectoryRecorder, World, seed, simulate_dyad};
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
@@ -221,28 +224,6 @@ fn part(dir: &Path, name: &str) -> PathBuf {
     crate::outdir::part(dir, name)
 }
 
-/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
-fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
-    [0, 1].map(|p| {
-        d.rounds
-            .iter()
-            .filter(|r| r.actions[p].is_adaptive())
-            .count()
-    })
-}
-
-/// The model's per-round records as the metrics see them.
-pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
-    d.rounds
-        .iter()
-        .map(|r| RoundOutcome {
-            high_winner: r.high_winner,
-            top_taker: r.top_taker,
-            points: r.payoffs[0] + r.payoffs[1],
-        })
-        .collect()
-}
-
 /// One condition to run, with the experiment whose parameters it uses. A study that sweeps a
 /// parameter runs several jobs whose experiments differ in that parameter.
 #[derive(Clone, Debug)]
@@ -266,17 +247,6 @@ pub fn jobs_of(exp: &Experiment) -> Vec<Job> {
             cond: c.clone(),
         })
         .collect()
-}
-
-/// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
-/// dyad): the records of a batch are kept until its rows are written.
-pub const ROUNDS_PER_BATCH: u64 = 1 << 22;
-
-/// The dyads of one batch: `batch`, or fewer when the rounds of that many dyads would exceed
-/// [`ROUNDS_PER_BATCH`]. Batching changes no output byte.
-pub fn batch_dyads(batch: usize, rounds: u32) -> u32 {
-    let fit = (ROUNDS_PER_BATCH / (rounds as u64).max(1)).max(1);
-    (batch as u64).clamp(1, fit).min(u32::MAX as u64) as u32
 }
 
 /// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv`,
@@ -534,9 +504,9 @@ pub fn validate_jobs(
             j.exp.adaptive.actor_critic,
             j.cond.payoff,
         )?;
-        build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
+        build_agents(&j.exp, &j.cond, registry).map_err(|e| RunError::Learner {
             condition: j.cond.name.clone(),
-            message,
+            message: e.to_string(),
         })?;
     }
     if let Some(t) = humans {
@@ -704,7 +674,7 @@ fn run_condition(
     cp: &CheckpointCtx,
 ) -> Result<(), RunError> {
     let (exp, cond) = (&job.exp, &job.cond);
-    let world = World::new(exp, cond);
+    let world = world(exp, cond);
     let batch = batch_dyads(opts.batch, cond.rounds);
     let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
     let mut start = dyads.start;
@@ -761,26 +731,6 @@ fn run_condition(
         start = end;
     }
     Ok(())
-}
-
-/// The dyads `(index, seed)` side by side ([`simulate_dyads`]) in chunks spread over the current
-/// rayon pool: the records in the order given. A chunk is the dyads shared evenly over the
-/// threads, at most 64 (a chunk's lanes empty only at its end) and at least one set of lanes.
-/// The chunking cannot change a record.
-fn simulate_chunked(
-    world: &World,
-    dyads: &[(u32, u64)],
-    rounds: u32,
-    make: &(dyn Fn(u32) -> [crate::sim::Agent; 2] + Sync),
-) -> Vec<DyadRecord> {
-    let chunk = dyads
-        .len()
-        .div_ceil(rayon::current_num_threads())
-        .clamp(LANES, 64);
-    dyads
-        .par_chunks(chunk)
-        .flat_map_iter(|c| simulate_dyads(world, c, rounds, &mut |d| make(d)))
-        .collect()
 }
 
 /// Where the recorded trajectory of a dyad is written.
@@ -913,41 +863,6 @@ fn write_dyad(
     Ok(())
 }
 
-/// Metrics of a condition run in memory without writing anything (tests, sweeps of dt).
-pub fn condition_metrics(
-    exp: &Experiment,
-    cond: &ConditionSection,
-    registry: &Registry,
-) -> Result<(MetricSummary, ConditionAccumulator), String> {
-    // Build one pair first so that a bad learner is an error, not a panic in a worker.
-    build_agents(exp, cond, registry)?;
-    let make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
-    let world = World::new(exp, cond);
-    let batch = batch_dyads(usize::MAX, cond.rounds);
-    let mut acc = ConditionAccumulator::default();
-    let mut start = 0;
-    // Batch by batch, so that the records in memory do not grow with the dyads.
-    while start < cond.dyads {
-        let end = cond.dyads.min(start.saturating_add(batch));
-        let list: Vec<(u32, u64)> = (start..end)
-            .map(|d| {
-                (
-                    d,
-                    seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
-                )
-            })
-            .collect();
-        for d in &simulate_chunked(&world, &list, cond.rounds, &make) {
-            acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
-            for a in adaptive_counts(d) {
-                acc.add_reliance(a, d.rounds.len());
-            }
-        }
-        start = end;
-    }
-    Ok((acc.metrics(), acc))
-}
-
 impl ConditionSummary {
     /// The summary entry of a model condition.
     pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
@@ -979,19 +894,6 @@ pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     f.write_all(bytes)?;
     f.sync_all()?;
     std::fs::rename(tmp, path)
-}
-
-/// Simulate dyad `d` of a job exactly as a run does (same seed, same streams), in memory.
-pub fn simulate_one<O: crate::sim::StepObserver>(
-    job: &Job,
-    registry: &Registry,
-    d: u32,
-    obs: &mut O,
-) -> Result<DyadRecord, String> {
-    let world = World::new(&job.exp, &job.cond);
-    let agents = build_agents(&job.exp, &job.cond, registry)?;
-    let s = seed::dyad_seed(job.exp.experiment.seed, &job.cond.name, d as u64);
-    Ok(simulate_dyad(&world, agents, job.cond.rounds, d, s, obs))
 }
 
 /// A recorded trajectory file read back: the arena it was recorded in and every row.
@@ -1063,16 +965,6 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn batches_are_cut_to_the_rounds_they_hold() {
-        assert_eq!(batch_dyads(1024, 50), 1024);
-        assert_eq!(batch_dyads(1024, 1_000_000), 4);
-        assert_eq!(batch_dyads(1024, u32::MAX), 1);
-        assert_eq!(batch_dyads(0, 5), 1);
-        assert_eq!(batch_dyads(usize::MAX, 1), ROUNDS_PER_BATCH as u32);
-        assert!(batch_dyads(usize::MAX, 60) as u64 * 60 <= ROUNDS_PER_BATCH);
-    }
 
     #[test]
     fn jobs_share_no_condition_list_and_resolve_as_before() {

@@ -5,10 +5,11 @@
 use std::path::Path;
 
 use crl::Experiment;
-use crl::lanes::{Isa, LANES, simulate_dyads, simulate_dyads_on};
+use crl::compose::{build_agents, world};
 use crl::registry::Registry;
-use crl::sim::{World, build_agents, simulate_dyad};
 use crl_reactive::Controller;
+use crl_sim::lanes::{Isa, LANES, simulate_dyads, simulate_dyads_on};
+use crl_sim::simulate_dyad;
 
 fn load(file: &str, overrides: &[&str]) -> Experiment {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -22,12 +23,12 @@ fn load(file: &str, overrides: &[&str]) -> Experiment {
 fn same_records(exp: &Experiment, dyads: u32, rounds: u32) {
     let reg = Registry::builtin();
     for c in &exp.conditions {
-        let world = World::new(exp, c);
+        let world = world(exp, c);
         let list: Vec<(u32, u64)> = (0..dyads)
             .map(|d| {
                 (
                     d,
-                    crl::seed::dyad_seed(exp.experiment.seed, &c.name, d as u64),
+                    crl_sim::seed::dyad_seed(exp.experiment.seed, &c.name, d as u64),
                 )
             })
             .collect();
@@ -89,7 +90,7 @@ fn a_chunk_mixing_controllers_keeps_every_record() {
         .iter()
         .find(|c| c.name == "high-dynamic")
         .unwrap();
-    let world = World::new(&exp, c);
+    let world = world(&exp, c);
     let reg = Registry::builtin();
     let make = |d: u32| {
         let mut a = build_agents(&exp, c, &reg).unwrap();
@@ -119,7 +120,7 @@ fn timeout_kinds(exp: &Experiment, dyads: u32, rounds: u32) -> (usize, usize) {
     let reg = Registry::builtin();
     let (mut escapes, mut standoffs) = (0, 0);
     for c in &exp.conditions {
-        let world = World::new(exp, c);
+        let world = world(exp, c);
         let list: Vec<(u32, u64)> = (0..dyads).map(|d| (d, 1000 + d as u64)).collect();
         let mut make = |_: u32| build_agents(exp, c, &reg).unwrap();
         let side = simulate_dyads(&world, &list, rounds, &mut make);
@@ -168,7 +169,7 @@ fn the_damped_drive_side_by_side_equals_one_by_one() {
     // too, and with a coarse step whose fast turns take libm's sin_cos.
     let exp = load("paper.toml", &["body.drive=damped"]);
     for c in &exp.conditions {
-        let p = World::new(&exp, c).physics;
+        let p = world(&exp, c).physics;
         assert!(p.open_push_apart() && !p.is_settled_open());
     }
     same_records(&exp, 2 * LANES as u32 + 3, 20);
@@ -219,15 +220,11 @@ fn walls_and_the_impulse_side_by_side_equal_one_by_one() {
     ] {
         let exp = load("paper.toml", set);
         for c in &exp.conditions {
-            assert!(!World::new(&exp, c).physics.open_push_apart(), "{set:?}");
+            assert!(!world(&exp, c).physics.open_push_apart(), "{set:?}");
         }
         same_records(&exp, LANES as u32 + 1, 8);
     }
     // The defaults' contacts are resolved in SIMD lanes.
     let exp = load("paper.toml", &[]);
-    assert!(
-        World::new(&exp, &exp.conditions[1])
-            .physics
-            .is_settled_open()
-    );
+    assert!(world(&exp, &exp.conditions[1]).physics.is_settled_open());
 }

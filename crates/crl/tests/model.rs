@@ -2,14 +2,15 @@
 
 use std::path::Path;
 
+use crl::compose::{build_agents, world};
 use crl::config::{ConditionSection, Experiment, Model};
 use crl::registry::Registry;
-use crl::seed::SimRng;
-use crl::sim::{StepObserver, World, build_agents, play_round, simulate_dyad};
 use crl_adaptive::Action;
 use crl_body::{Percept, Pose, Reads, SensorParams, sense};
 use crl_game::{Layout, Location, matrix_game};
 use crl_reactive::{Braitenberg, Controller, Inhibition, Preset, ReactiveController};
+use crl_sim::seed::SimRng;
+use crl_sim::{StepObserver, play_round, simulate_dyad};
 use glam::DVec2;
 use rand::SeedableRng;
 
@@ -66,7 +67,7 @@ fn a_lone_reactive_agent_reaches_a_spot() {
     // Put player 2 far outside sensor range so that only seeking acts on player 1.
     exp.arena.start_2 = [100.0, 100.0];
     let c = cond(&exp, "high-dynamic");
-    let world = World::new(&exp, &c);
+    let world = world(&exp, &c);
     let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
     let mut game = SimRng::seed_from_u64(1);
     let mut noise = SimRng::seed_from_u64(2);
@@ -140,7 +141,7 @@ fn ballistic_condition_is_the_matrix_game() {
     let registry = Registry::builtin();
     for name in ["high-ballistic", "low-ballistic"] {
         let c = cond(&exp, name);
-        let world = World::new(&exp, &c);
+        let world = world(&exp, &c);
         // Every deterministic pair of choices, both layouts: exactly the matrix game.
         let agents = build_agents(&exp, &c, &registry).unwrap();
         let mut g = SimRng::seed_from_u64(0);
@@ -195,7 +196,7 @@ fn reactive_only_never_uses_the_adaptive_layer_and_adaptive_only_never_swerves()
     let mut exp = paper();
     exp.conditions[1].model = Model::AdaptiveOnly;
     let c = exp.conditions[1].clone();
-    let world = World::new(&exp, &c);
+    let world = world(&exp, &c);
     let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
     let mut obs = Launches::default();
     let rec = simulate_dyad(&world, agents, 30, 0, 9, &mut obs);
@@ -227,7 +228,7 @@ fn the_inlined_braitenberg_loop_equals_the_generic_one() {
     // `Controller::Custom` run the generic one. Both must give the same dyad, bit for bit.
     let exp = paper();
     let c = cond(&exp, "low-dynamic");
-    let world = World::new(&exp, &c);
+    let world = world(&exp, &c);
     let reg = Registry::builtin();
     let fast = build_agents(&exp, &c, &reg).unwrap();
     let mut generic = build_agents(&exp, &c, &reg).unwrap();
@@ -237,7 +238,7 @@ fn the_inlined_braitenberg_loop_equals_the_generic_one() {
         };
         a.controller = Controller::Custom(Box::new(b));
     }
-    let seed = crl::seed::dyad_seed(1, "low-dynamic", 3);
+    let seed = crl_sim::seed::dyad_seed(1, "low-dynamic", 3);
     let a = simulate_dyad(&world, fast, 30, 3, seed, &mut ());
     let b = simulate_dyad(&world, generic, 30, 3, seed, &mut ());
     assert_eq!(a, b);
@@ -249,7 +250,7 @@ fn golden_trajectory_hash() {
     // documented change of the model or of the random streams.
     let exp = paper();
     let c = cond(&exp, "high-dynamic");
-    let world = World::new(&exp, &c);
+    let world = world(&exp, &c);
     let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
     let mut h = Hasher(0xcbf2_9ce4_8422_2325, 0);
     let rec = simulate_dyad(
@@ -257,7 +258,7 @@ fn golden_trajectory_hash() {
         agents,
         10,
         0,
-        crl::seed::dyad_seed(1, "high-dynamic", 0),
+        crl_sim::seed::dyad_seed(1, "high-dynamic", 0),
         &mut h,
     );
     let summary: Vec<String> = rec
@@ -319,10 +320,10 @@ fn walls_that_are_never_reached_change_nothing() {
     let reg = Registry::builtin();
     for name in ["high-dynamic", "low-dynamic", "high-ballistic"] {
         let (c, cf) = (cond(&exp, name), cond(&far, name));
-        let (world, world_far) = (World::new(&exp, &c), World::new(&far, &cf));
+        let (world, world_far) = (world(&exp, &c), world(&far, &cf));
         assert!(!world_far.physics.is_settled_open());
         for d in 0..4 {
-            let seed = crl::seed::dyad_seed(1, name, d);
+            let seed = crl_sim::seed::dyad_seed(1, name, d);
             let (mut a, mut b) = (Steps::default(), Steps::default());
             let ra = simulate_dyad(
                 &world,
@@ -370,7 +371,7 @@ fn with_ref_2017_physics_a_round_still_ends_at_a_spot_and_no_body_crosses_the_wa
     )
     .unwrap();
     let c = cond(&exp, "high-dynamic");
-    let world = World::new(&exp, &c);
+    let world = world(&exp, &c);
     let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
     let layout = Layout::new(&world.arena, Location::Top);
     let mut g = SimRng::seed_from_u64(3);

@@ -6,7 +6,7 @@ use std::path::Path;
 use crl::config::Experiment;
 use crl::registry::Registry;
 use crl::seed::SimRng;
-use crl::sim::{StepObserver, World, build_agents, play_round};
+use crl::sim::{StepObserver, build_agents, play_round, world};
 use crl_adaptive::Action;
 use crl_body::Pose;
 use crl_game::{Layout, Location};
@@ -86,7 +86,7 @@ proptest! {
         exp.arena.heading_2_deg = h2;
         exp.conditions[0].payoff.high = high;
         let c = exp.conditions[0].clone();
-        let world = World::new(&exp, &c);
+        let world = world(&exp, &c);
         let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
         let layout = Layout::new(&world.arena, if top { Location::Top } else { Location::Bottom });
         let mut g = SimRng::seed_from_u64(seed);
@@ -147,7 +147,7 @@ proptest! {
         exp.conditions[0].payoff.high = high;
         exp.validate(Path::new("p.toml")).unwrap();
         let c = exp.conditions[0].clone();
-        let world = World::new(&exp, &c);
+        let world = world(&exp, &c);
         let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();
         let layout = Layout::new(&world.arena, if top { Location::Top } else { Location::Bottom });
         let mut g = SimRng::seed_from_u64(seed);
@@ -311,7 +311,7 @@ proptest! {
                     .and_then(|()| {
                         exp.conditions
                             .iter()
-                            .try_for_each(|c| build_agents(&exp, c, &reg).map(|_| ()))
+                            .try_for_each(|c| build_agents(&exp, c, &reg).map(|_| ()).map_err(|e| e.to_string()))
                     });
                 match learners {
                     Err(m) => prop_assert!(m.contains("adaptive.params.") || m.contains("learner"), "{m}"),

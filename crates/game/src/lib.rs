@@ -13,9 +13,6 @@ use glam::DVec2;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-/// The random number generator every stochastic part of the toolkit takes by injection.
-pub type SimRng = rand_pcg::Pcg64Mcg;
-
 /// One of the two fixed spot locations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -155,7 +152,7 @@ impl Layout {
     }
 
     /// Draw the high spot's location, top or bottom with probability 1/2 (one uniform draw).
-    pub fn draw(arena: &Arena, rng: &mut SimRng) -> Self {
+    pub fn draw<R: Rng + ?Sized>(arena: &Arena, rng: &mut R) -> Self {
         let at = if rng.random::<bool>() {
             Location::Top
         } else {
@@ -364,6 +361,7 @@ pub enum TimeoutPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand_pcg::Pcg64Mcg as SimRng;
 
     fn setup() -> (Arena, Layout, Payoffs) {
         let a = Arena::default();

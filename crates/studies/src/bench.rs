@@ -6,10 +6,11 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use crl::lanes::simulate_dyads;
+use crl::compose::{build_agents, world};
 use crl::run::{Job, RunOptions, jobs_of, run_jobs};
-use crl::sim::{StepObserver, World, build_agents, simulate_dyad};
 use crl::{Experiment, Registry};
+use crl_sim::lanes::simulate_dyads;
+use crl_sim::{StepObserver, seed, simulate_dyad};
 use serde::Serialize;
 
 use crate::StudyError;
@@ -72,8 +73,8 @@ pub fn condition_speed(
         .iter()
         .find(|c| c.name == name)
         .ok_or_else(|| StudyError::Other(format!("no condition {name}")))?;
-    let world = World::new(exp, cond);
-    build_agents(exp, cond, registry).map_err(StudyError::Other)?;
+    let world = world(exp, cond);
+    build_agents(exp, cond, registry).map_err(|e| StudyError::Other(e.to_string()))?;
     let mut make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
     // Time each chunk with the no-op observer, then count its steps (untimed) one dyad at a
     // time with a counting observer.
@@ -87,7 +88,7 @@ pub fn condition_speed(
             .map(|d| {
                 (
                     d,
-                    crl::seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
+                    seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
                 )
             })
             .collect();

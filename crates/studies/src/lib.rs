@@ -10,7 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crl::run::{Job, RunOptions, jobs_of, run_jobs, simulate_one};
+use crl::run::{Job, RunOptions, jobs_of, run_jobs};
+use crl::simulate::simulate_one;
 use crl::summary::Summary;
 use crl::{Experiment, Registry};
 use crl_metrics::{Code, DyadStability, MeanSe};
@@ -384,7 +385,8 @@ pub fn conventions(
         .expect("found above");
     let mut rows = Vec::new();
     for &d in dyads {
-        let rec = simulate_one(&job, registry, d, &mut ()).map_err(StudyError::Other)?;
+        let rec = simulate_one(&job.exp, &job.cond, registry, d, &mut ())
+            .map_err(|e| StudyError::Other(e.to_string()))?;
         let outcomes: Vec<Code> = rec
             .rounds
             .iter()

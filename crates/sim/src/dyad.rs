@@ -1,0 +1,513 @@
+//! A dyad's rounds: one play of a round, everything between the plays ([`DyadRun`]: the spot
+//! draws, the choices, replays, learning, the records) and the records.
+//!
+//! The loop is generic over a [`StepObserver`] (the no-op `()` costs nothing) and does not
+//! allocate per step. The order inside a step is fixed: both agents sense (noise drawn for player
+//! 1 then player 2), both compute wheels, both move, contact is resolved, the rules judge.
+//! [`crate::lanes`] steps many dyads at once with the same operations and the same between-play
+//! code (`DyadRun`), for the same records.
+
+use crl_adaptive::{Action, Learner, State, Transition};
+use crl_body::{
+    Pose, Reads, Velocity, WheelCommand, resolve_bodies, resolve_contact, sense, step_body,
+    step_drive,
+};
+use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy, judge};
+use crl_reactive::{Controller, Inhibition, ReactiveController};
+use rand::Rng;
+
+use crate::agent::{Agent, StepObserver};
+use crate::seed::{self, SimRng, Stream};
+use crate::world::{Launch, World};
+
+/// Play one round to its end: the resolution and the number of steps taken.
+pub fn play_round<O: StepObserver>(
+    world: &World,
+    agents: &[Agent; 2],
+    layout: &Layout,
+    actions: [Action; 2],
+    game_rng: &mut SimRng,
+    noise_rng: &mut SimRng,
+    obs: &mut O,
+) -> (Resolution, u32) {
+    let play = Play::new(world, agents, *layout, actions, game_rng);
+    obs.round_start(layout, actions, &play.poses);
+    play.run(world, agents, noise_rng, obs)
+}
+
+/// One play of a round, set up: the spots, the actions, the launch poses and what the layers
+/// above make of the actions.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Play {
+    pub(crate) layout: Layout,
+    pub(crate) actions: [Action; 2],
+    pub(crate) poses: [Pose; 2],
+    pub(crate) inhibition: [Inhibition; 2],
+    pub(crate) reads: [Reads; 2],
+}
+
+impl Play {
+    /// Launch the bodies (a ballistic launch at `none` draws its spot from `game_rng`) and turn
+    /// the actions into inhibition.
+    fn new(
+        world: &World,
+        agents: &[Agent; 2],
+        layout: Layout,
+        actions: [Action; 2],
+        game_rng: &mut SimRng,
+    ) -> Self {
+        let mut poses = world.starts;
+        for i in 0..2 {
+            if agents[i].launch == Launch::AimAtChoice {
+                let target = match actions[i] {
+                    Action::GoHigh => layout.high,
+                    Action::GoLow => layout.low,
+                    Action::None => {
+                        if game_rng.random::<bool>() {
+                            world.arena.top
+                        } else {
+                            world.arena.bottom
+                        }
+                    }
+                };
+                poses[i] = Pose::facing(poses[i].position, target, poses[i].heading);
+            }
+        }
+        let inhibition = [
+            agents[0].inhibitor.inhibition(actions[0]),
+            agents[1].inhibitor.inhibition(actions[1]),
+        ];
+        let reads = [
+            agents[0].controller.reads(inhibition[0]),
+            agents[1].controller.reads(inhibition[1]),
+        ];
+        Self {
+            layout,
+            actions,
+            poses,
+            inhibition,
+            reads,
+        }
+    }
+
+    /// Step the play to its end, one body pair at a time.
+    fn run<O: StepObserver>(
+        &self,
+        world: &World,
+        agents: &[Agent; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let steps = Steps {
+            world,
+            layout: &self.layout,
+            inhibition: self.inhibition,
+            reads: self.reads,
+        };
+        // Two Braitenberg agents (every dynamic condition) get a loop with the controller inlined.
+        match (&agents[0].controller, &agents[1].controller) {
+            (Controller::Braitenberg(a), Controller::Braitenberg(b)) => {
+                steps.run([a, b], self.poses, noise_rng, obs)
+            }
+            (a, b) => steps.run([a, b], self.poses, noise_rng, obs),
+        }
+    }
+}
+
+/// What the steps of one round share.
+struct Steps<'a> {
+    world: &'a World,
+    layout: &'a Layout,
+    inhibition: [Inhibition; 2],
+    reads: [Reads; 2],
+}
+
+impl Steps<'_> {
+    /// Step the two bodies until the rules end the round or time runs out.
+    #[inline(always)]
+    fn run<C: ReactiveController, O: StepObserver>(
+        &self,
+        controllers: [&C; 2],
+        mut poses: [Pose; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let (world, layout) = (self.world, self.layout);
+        if !world.physics.is_settled_open() {
+            return self.run_physics(controllers, poses, noise_rng, obs);
+        }
+        for step in 1..=world.max_steps {
+            let cmds = self.commands(controllers, &poses, noise_rng);
+            for i in 0..2 {
+                step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
+            }
+            let [a, b] = &mut poses;
+            resolve_contact(&mut a.position, &mut b.position, world.contact_distance);
+            obs.step(step, &poses);
+            if let Some(r) = judge(
+                [poses[0].position, poses[1].position],
+                layout,
+                &world.arena,
+                &world.payoffs,
+            ) {
+                return (r, step);
+            }
+        }
+        let pos = [poses[0].position, poses[1].position];
+        (
+            Resolution::timed_out(pos, &world.arena, world.sensors.range),
+            world.max_steps,
+        )
+    }
+
+    /// Both bodies sense the state at the start of the step (noise for player 1, then player 2)
+    /// and their controllers give the wheel commands.
+    #[inline(always)]
+    fn commands<C: ReactiveController>(
+        &self,
+        controllers: [&C; 2],
+        poses: &[Pose; 2],
+        noise_rng: &mut SimRng,
+    ) -> [WheelCommand; 2] {
+        let layout = self.layout;
+        let mut cmds = [WheelCommand::default(); 2];
+        for i in 0..2 {
+            let percept = if self.reads[i].any() {
+                sense(
+                    &poses[i],
+                    [layout.high, layout.low, poses[1 - i].position],
+                    self.reads[i],
+                    &self.world.sensors,
+                    noise_rng,
+                )
+            } else {
+                Default::default()
+            };
+            cmds[i] = controllers[i].wheels(&percept, self.inhibition[i]);
+        }
+        cmds
+    }
+
+    /// [`Steps::run`] for any drive, contact and walls (`World::physics`): the same steps, with
+    /// each body's velocity carried from step to step (both at rest at the launch, as ref-2017's
+    /// `restart` stops both bodies before a round) and the contacts resolved by
+    /// [`resolve_bodies`].
+    fn run_physics<C: ReactiveController, O: StepObserver>(
+        &self,
+        controllers: [&C; 2],
+        mut poses: [Pose; 2],
+        noise_rng: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        let (world, layout) = (self.world, self.layout);
+        let mut vel = [Velocity::default(); 2];
+        for step in 1..=world.max_steps {
+            let cmds = self.commands(controllers, &poses, noise_rng);
+            for i in 0..2 {
+                step_body(
+                    &mut poses[i],
+                    &mut vel[i],
+                    cmds[i],
+                    &world.physics.drive,
+                    world.dt,
+                );
+            }
+            let mut pos = [poses[0].position, poses[1].position];
+            resolve_bodies(&mut pos, &mut vel, &world.physics);
+            poses[0].position = pos[0];
+            poses[1].position = pos[1];
+            obs.step(step, &poses);
+            if let Some(r) = judge(pos, layout, &world.arena, &world.payoffs) {
+                return (r, step);
+            }
+        }
+        (
+            Resolution::timed_out(
+                [poses[0].position, poses[1].position],
+                &world.arena,
+                world.sensors.range,
+            ),
+            world.max_steps,
+        )
+    }
+}
+
+/// One counted round of a dyad.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoundRecord {
+    /// 1-based round number.
+    pub round: u32,
+    /// Where the high spot was.
+    pub high_at: Location,
+    /// Each player's action.
+    pub actions: [Action; 2],
+    /// Each player's state when it chose (`s_{t-1}`).
+    pub states: [State; 2],
+    /// Each player's payoff.
+    pub payoffs: [f64; 2],
+    /// Who got the high payoff (`None`: tie).
+    pub high_winner: Option<usize>,
+    /// Who took the top spot (`None`: tie).
+    pub top_taker: Option<usize>,
+    /// Steps of the counted play.
+    pub steps: u32,
+    /// Replays before it (timeout policy `replay`).
+    pub replays: u32,
+    /// Whether it ended by timeout.
+    pub timeout: bool,
+    /// Escape or standoff, for a round that ended by timeout (`None` otherwise).
+    pub timeout_kind: Option<TimeoutKind>,
+}
+
+/// A learner's snapshot at the end of a dyad: `P(a|s)` per state and `V(s)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicySnapshot {
+    /// `P(a|s)` indexed `[s][a]` in `State::ALL` x `Action::ALL` order.
+    pub policy: [[f64; 3]; 3],
+    /// `V(s)` in `State::ALL` order.
+    pub values: [f64; 3],
+}
+
+impl PolicySnapshot {
+    fn of(l: &dyn Learner) -> Self {
+        Self {
+            policy: State::ALL.map(|s| l.policy(s)),
+            values: l.values(),
+        }
+    }
+}
+
+/// A whole dyad.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DyadRecord {
+    /// Index within the condition.
+    pub dyad: u32,
+    /// The dyad's seed.
+    pub seed: u64,
+    /// Counted rounds, in order.
+    pub rounds: Vec<RoundRecord>,
+    /// Each player's learner name.
+    pub learners: [String; 2],
+    /// Each player's final policy and values.
+    pub snapshots: [PolicySnapshot; 2],
+    /// Largest absolute change of any `P(a|s)` of either player over the last `k` rounds.
+    pub convergence: f64,
+}
+
+/// Rounds over which [`DyadRecord::convergence`] looks back.
+pub const CONVERGENCE_WINDOW: usize = 10;
+
+fn own_state(r: &Resolution, player: usize) -> State {
+    match r.high_winner {
+        None => State::Tie,
+        Some(w) if w == player => State::High,
+        Some(_) => State::Low,
+    }
+}
+
+/// Play a dyad's rounds with fresh agents.
+pub fn simulate_dyad<O: StepObserver>(
+    world: &World,
+    agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    dyad_seed: u64,
+    obs: &mut O,
+) -> DyadRecord {
+    let mut run = DyadRun::new(world, agents, rounds, dyad, dyad_seed);
+    while !run.done() {
+        let play = run.start_play();
+        obs.round_start(&play.layout, play.actions, &play.poses);
+        let (res, steps) = play.run(world, &run.agents, &mut run.noise, obs);
+        run.end_play(&play, res, steps, obs);
+    }
+    run.finish()
+}
+
+/// One dyad on its way through its rounds: everything between the plays (the spot draws, the
+/// choices, replays, learning, the records). The plays themselves are stepped by the caller,
+/// one dyad at a time ([`simulate_dyad`]) or many side by side (`crate::lanes`).
+pub(crate) struct DyadRun<'w> {
+    world: &'w World,
+    pub(crate) agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    seed: u64,
+    game: SimRng,
+    /// The sensor noise of both bodies.
+    pub(crate) noise: SimRng,
+    lrng: [SimRng; 2],
+    state: [State; 2],
+    records: Vec<RoundRecord>,
+    history: Vec<[[[f64; 3]; 3]; 2]>,
+    /// The round being played, 1-based.
+    round: u32,
+    replays: u32,
+}
+
+impl<'w> DyadRun<'w> {
+    pub(crate) fn new(
+        world: &'w World,
+        agents: [Agent; 2],
+        rounds: u32,
+        dyad: u32,
+        seed: u64,
+    ) -> Self {
+        Self {
+            world,
+            agents,
+            rounds,
+            dyad,
+            seed,
+            game: seed::rng(seed, Stream::Game),
+            noise: seed::rng(seed, Stream::Noise),
+            lrng: [
+                seed::rng(seed, Stream::Learner1),
+                seed::rng(seed, Stream::Learner2),
+            ],
+            state: [State::Tie; 2],
+            // Grown as rounds are played (one push a round, amortised): reserving `rounds` up
+            // front would ask for all of a huge count at once.
+            records: Vec::with_capacity((rounds as usize).min(1024)),
+            history: Vec::with_capacity(CONVERGENCE_WINDOW + 1),
+            round: 1,
+            replays: 0,
+        }
+    }
+
+    /// Whether every round has been played.
+    pub(crate) fn done(&self) -> bool {
+        self.round > self.rounds
+    }
+
+    /// Draw the spots, let both learners choose, and launch the next play.
+    pub(crate) fn start_play(&mut self) -> Play {
+        let layout = Layout::draw(&self.world.arena, &mut self.game);
+        let actions = [
+            self.agents[0]
+                .learner
+                .choose(self.state[0], &mut self.lrng[0]),
+            self.agents[1]
+                .learner
+                .choose(self.state[1], &mut self.lrng[1]),
+        ];
+        Play::new(self.world, &self.agents, layout, actions, &mut self.game)
+    }
+
+    /// Take the end of a play: replay it (timeout policy `replay`) or count the round, let both
+    /// learners learn from it and record it.
+    pub(crate) fn end_play<O: StepObserver>(
+        &mut self,
+        play: &Play,
+        res: Resolution,
+        steps: u32,
+        obs: &mut O,
+    ) {
+        let world = self.world;
+        if res.timeout
+            && world.timeout_policy == TimeoutPolicy::Replay
+            && self.replays < world.max_replays
+        {
+            obs.round_end(self.round, false);
+            self.replays += 1;
+            return;
+        }
+        obs.round_end(self.round, true);
+        let next = [own_state(&res, 0), own_state(&res, 1)];
+        for (i, agent) in self.agents.iter_mut().enumerate() {
+            agent.learner.learn(&Transition {
+                prev: self.state[i],
+                action: play.actions[i],
+                payoff: res.payoffs[i],
+                next: next[i],
+            });
+        }
+        self.records.push(RoundRecord {
+            round: self.round,
+            high_at: play.layout.high_at,
+            actions: play.actions,
+            states: self.state,
+            payoffs: res.payoffs,
+            high_winner: res.high_winner,
+            top_taker: res.top_taker(),
+            steps,
+            replays: self.replays,
+            timeout: res.timeout,
+            timeout_kind: res.timeout_kind,
+        });
+        self.state = next;
+        if self.rounds as usize - (self.round as usize) <= CONVERGENCE_WINDOW {
+            let agents = &self.agents;
+            self.history
+                .push([0, 1].map(|i| State::ALL.map(|s| agents[i].learner.policy(s))));
+        }
+        self.round += 1;
+        self.replays = 0;
+    }
+
+    /// The dyad's record.
+    pub(crate) fn finish(self) -> DyadRecord {
+        let convergence = convergence(&self.history);
+        let [a, b] = &self.agents;
+        DyadRecord {
+            dyad: self.dyad,
+            seed: self.seed,
+            rounds: self.records,
+            learners: [a.learner.name().to_owned(), b.learner.name().to_owned()],
+            snapshots: [
+                PolicySnapshot::of(&*a.learner),
+                PolicySnapshot::of(&*b.learner),
+            ],
+            convergence,
+        }
+    }
+}
+
+/// Largest range (max - min) of any single probability `P(a|s)` of either player over the
+/// recorded policies: 0 when both policies stood still over the window.
+fn convergence(history: &[[[[f64; 3]; 3]; 2]]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for p in 0..2 {
+        for s in 0..3 {
+            for a in 0..3 {
+                let (lo, hi) = history
+                    .iter()
+                    .map(|h| h[p][s][a])
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                        (lo.min(x), hi.max(x))
+                    });
+                if lo.is_finite() {
+                    worst = worst.max(hi - lo);
+                }
+            }
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crl_adaptive::NoLearner;
+    use crl_inhibitor::PaperBridge;
+    use crl_reactive::ForwardOnly;
+
+    fn agents() -> [Agent; 2] {
+        std::array::from_fn(|_| Agent {
+            learner: Box::new(NoLearner),
+            controller: ForwardOnly { forward: 0.3 }.into(),
+            inhibitor: Box::new(PaperBridge),
+            launch: Launch::FromStart,
+        })
+    }
+
+    #[test]
+    fn a_dyad_reserves_its_records_as_it_plays_not_all_up_front() {
+        let world = crate::world::tests::paper_world();
+        // u32::MAX rounds would ask for hundreds of gigabytes at once.
+        let run = DyadRun::new(&world, agents(), u32::MAX, 0, 1);
+        assert!(run.records.capacity() <= 1024, "{}", run.records.capacity());
+        let run = DyadRun::new(&world, agents(), 3, 0, 1);
+        assert!(run.records.capacity() >= 3);
+    }
+}
