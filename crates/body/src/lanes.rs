@@ -15,7 +15,7 @@ use glam::DVec2;
 
 use crate::physics::{DampedBody, Velocity, damped_velocity, step_damped, turned};
 use crate::{
-    DriveParams, Percept, Pose, SensorPair, SensorParams, WheelCommand, in_range_reading,
+    DriveParams, Percept, Pose, Reads, SensorPair, SensorParams, WheelCommand, in_range_reading,
     separated, sin_cos_series, step_drive, turn_and_move,
 };
 
@@ -96,6 +96,14 @@ impl<const W: usize> Default for PairLanes<W> {
 }
 
 impl<const W: usize> PairLanes<W> {
+    /// The pair of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> SensorPair {
+        SensorPair {
+            left: self.left[l],
+            right: self.right[l],
+        }
+    }
     /// Set the pair of lane `l`.
     #[inline(always)]
     pub fn set(&mut self, l: usize, n: SensorPair) {
@@ -116,6 +124,15 @@ pub struct PerceptLanes<const W: usize> {
 }
 
 impl<const W: usize> PerceptLanes<W> {
+    /// The six sensors of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Percept {
+        Percept {
+            high: self.high.get(l),
+            low: self.low.get(l),
+            agent: self.agent.get(l),
+        }
+    }
     /// Set the six sensors of lane `l`.
     #[inline(always)]
     pub fn set(&mut self, l: usize, p: Percept) {
@@ -128,23 +145,37 @@ impl<const W: usize> PerceptLanes<W> {
 /// `W` wheel commands: `left` and `right` motors.
 pub type WheelLanes<const W: usize> = PairLanes<W>;
 
-/// All three sensor pairs of every lane, each reading plus the lane's `noise` (drawn by the
-/// caller, lane by lane, with [`crate::noise_terms`]): for the pairs lane `l` reads, what
-/// [`crate::sense`] gives. The pairs a lane does not read hold their noiseless reading (their
-/// noise term is 0) and are to be ignored.
+/// The sensor pairs of every lane named in `compute` (the pairs any lane reads), each reading
+/// plus the lane's `noise` (drawn by the caller, lane by lane, with [`crate::noise_terms`]): for
+/// the pairs lane `l` reads, what [`crate::sense`] gives. A pair in `compute` that a lane does
+/// not read holds its noiseless reading (its noise term is 0) and is to be ignored; a pair not
+/// in `compute` is 0 in every lane, as [`crate::sense`] gives it.
 #[inline(always)]
 pub fn sense_lanes<const W: usize>(
     poses: &PoseLanes<W>,
     [high, low, other]: [&PointLanes<W>; 3],
     p: &SensorParams,
+    compute: Reads,
     noise: &PerceptLanes<W>,
     out: &mut PerceptLanes<W>,
 ) {
     let inv_range = p.range.recip();
-    let pair = |e, alpha, n, o| pair_lanes(poses, e, alpha, p.range, inv_range, n, o);
-    pair(high, p.high_angle, &noise.high, &mut out.high);
-    pair(low, p.low_angle, &noise.low, &mut out.low);
-    pair(other, p.agent_angle, &noise.agent, &mut out.agent);
+    let pair = |read: bool, e, alpha, n, o: &mut PairLanes<W>| {
+        if read {
+            pair_lanes(poses, e, alpha, p.range, inv_range, n, o);
+        } else {
+            *o = PairLanes::default();
+        }
+    };
+    pair(compute.high, high, p.high_angle, &noise.high, &mut out.high);
+    pair(compute.low, low, p.low_angle, &noise.low, &mut out.low);
+    pair(
+        compute.agent,
+        other,
+        p.agent_angle,
+        &noise.agent,
+        &mut out.agent,
+    );
 }
 
 /// One sensor pair of every lane plus its noise (`pair_reading`, its range test a select).
@@ -340,7 +371,7 @@ pub fn contact_lanes<const W: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Reads, noise_terms, resolve_contact, sense};
+    use crate::{noise_terms, resolve_contact, sense};
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64Mcg as SimRng;
 
@@ -384,6 +415,7 @@ mod tests {
                 &poses,
                 [&spots[0], &spots[1], &other],
                 &params,
+                Reads::ALL,
                 &noise,
                 &mut out,
             );

@@ -326,6 +326,16 @@ impl Reads {
     pub fn any(self) -> bool {
         self.high | self.low | self.agent
     }
+
+    /// The pairs read by either.
+    #[inline(always)]
+    pub fn union(self, other: Self) -> Self {
+        Self {
+            high: self.high | other.high,
+            low: self.low | other.low,
+            agent: self.agent | other.agent,
+        }
+    }
 }
 
 /// Read the sensor pairs in `reads`, each sensor with fresh Gaussian noise drawn from `rng`.

@@ -31,6 +31,15 @@ impl<const W: usize> Default for InhibitionLanes<W> {
 }
 
 impl<const W: usize> InhibitionLanes<W> {
+    /// The inhibition of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Inhibition {
+        Inhibition {
+            seek_high: self.seek_high[l],
+            seek_low: self.seek_low[l],
+            avoid: self.avoid[l],
+        }
+    }
     /// Set the inhibition of lane `l`.
     pub fn set(&mut self, l: usize, i: Inhibition) {
         self.seek_high[l] = i.seek_high;
@@ -83,11 +92,11 @@ fn g_lanes<const W: usize>(b: &BehaviourParams, c: f64, s: &PairLanes<W>) -> Pai
 }
 
 impl Braitenberg {
-    /// [`ReactiveController::wheels`] of every lane. A lane's inhibited behaviours are not
-    /// added, so their sensor pairs (not read, see [`ReactiveController::reads`]) may hold
-    /// anything.
+    /// [`ReactiveController::wheels`] of every lane (its lane method). A lane's inhibited
+    /// behaviours are not added, so their sensor pairs (not read, see
+    /// [`ReactiveController::reads`]) may hold anything.
     #[inline(always)]
-    pub fn wheels_lanes<const W: usize>(
+    pub(crate) fn braitenberg_lanes<const W: usize>(
         &self,
         p: &PerceptLanes<W>,
         inh: &InhibitionLanes<W>,
@@ -190,5 +199,61 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Reads the high pair only, but would show any other pair in its command.
+    struct HighOnly;
+    impl ReactiveController for HighOnly {
+        fn wheels(&self, p: &Percept, inh: Inhibition) -> crl_body::WheelCommand {
+            let k = if inh.seek_high { 2.0 } else { 1.0 };
+            crl_body::WheelCommand {
+                left: k * p.high.left + 10.0 * p.low.left + 100.0 * p.agent.left,
+                right: k * p.high.right + 10.0 * p.low.right + 100.0 * p.agent.right,
+            }
+        }
+        fn reads(&self, _: Inhibition) -> crl_body::Reads {
+            crl_body::Reads {
+                high: true,
+                low: false,
+                agent: false,
+            }
+        }
+    }
+
+    #[test]
+    fn the_default_lane_method_is_wheels_lane_by_lane_with_the_unread_pairs_zero() {
+        let mut p = PerceptLanes::<3>::default();
+        let mut inh = InhibitionLanes::<3>::default();
+        for l in 0..3 {
+            let x = l as f64;
+            p.set(
+                l,
+                Percept {
+                    high: SensorPair {
+                        left: 0.5 + x,
+                        right: 0.25 - x,
+                    },
+                    low: SensorPair {
+                        left: 3.0,
+                        right: 4.0,
+                    },
+                    agent: SensorPair {
+                        left: 5.0,
+                        right: 6.0,
+                    },
+                },
+            );
+            inh.seek_high[l] = l == 1;
+        }
+        let mut out = WheelLanes::<3>::default();
+        HighOnly.wheels_lanes(&p, &inh, &mut out);
+        // Hand-computed: k * high, the low and agent pairs not read (0), k = 2 in lane 1.
+        assert_eq!(out.left, [0.5, 2.0 * 1.5, 2.5]);
+        assert_eq!(out.right, [0.25, 2.0 * -0.75, -1.75]);
+        // A boxed controller runs in lanes through the same default.
+        let boxed: Box<dyn ReactiveController> = Box::new(HighOnly);
+        let mut again = WheelLanes::<3>::default();
+        boxed.wheels_lanes(&p, &inh, &mut again);
+        assert_eq!(again, out);
     }
 }

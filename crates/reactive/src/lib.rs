@@ -11,7 +11,10 @@
 //! This crate knows nothing of learning, actions, payoffs or rounds: it never depends on the
 //! adaptive layer. What to inhibit is decided elsewhere (the inhibitor bridge).
 
+use crl_body::lanes::{PerceptLanes, WheelLanes};
 use crl_body::{Percept, Reads, SensorPair, WheelCommand};
+
+use crate::lanes::InhibitionLanes;
 use serde::{Deserialize, Serialize};
 
 pub mod lanes;
@@ -42,6 +45,50 @@ pub trait ReactiveController: Send + Sync {
     fn reads(&self, _inhibition: Inhibition) -> Reads {
         Reads::ALL
     }
+
+    /// [`wheels`](Self::wheels) of `W` agents at once, one per lane, all with this controller
+    /// (the simulator's step loop calls this, with `W = 1` for one dyad). Lane `l` of `out` must
+    /// be bit for bit `wheels` of lane `l`'s percept and inhibition. The default calls `wheels`
+    /// lane by lane with the pairs it does not read set to 0, exactly as one body at a time
+    /// sees them, so any controller runs in lanes; a controller overrides it to compute the
+    /// lanes together in SIMD ([`Braitenberg`] does).
+    #[inline]
+    fn wheels_lanes<const W: usize>(
+        &self,
+        p: &PerceptLanes<W>,
+        inh: &InhibitionLanes<W>,
+        out: &mut WheelLanes<W>,
+    ) where
+        Self: Sized,
+    {
+        for l in 0..W {
+            let i = inh.get(l);
+            let r = self.reads(i);
+            let mut percept = p.get(l);
+            for (read, pair) in [
+                (r.high, &mut percept.high),
+                (r.low, &mut percept.low),
+                (r.agent, &mut percept.agent),
+            ] {
+                if !read {
+                    *pair = SensorPair::default();
+                }
+            }
+            let c = self.wheels(&percept, i);
+            out.left[l] = c.left;
+            out.right[l] = c.right;
+        }
+    }
+}
+
+/// A boxed controller is a controller (lanes by the default method, through `wheels`).
+impl ReactiveController for Box<dyn ReactiveController> {
+    fn wheels(&self, percept: &Percept, inhibition: Inhibition) -> WheelCommand {
+        (**self).wheels(percept, inhibition)
+    }
+    fn reads(&self, inhibition: Inhibition) -> Reads {
+        (**self).reads(inhibition)
+    }
 }
 
 /// The reactive layer switched off: both wheels at the forward constant, whatever is sensed.
@@ -62,11 +109,22 @@ impl ReactiveController for ForwardOnly {
     fn reads(&self, _: Inhibition) -> Reads {
         Reads::NONE
     }
+    #[inline(always)]
+    fn wheels_lanes<const W: usize>(
+        &self,
+        _: &PerceptLanes<W>,
+        _: &InhibitionLanes<W>,
+        out: &mut WheelLanes<W>,
+    ) {
+        out.left = [self.forward; W];
+        out.right = [self.forward; W];
+    }
 }
 
 /// A reactive layer chosen at run time: the built-in controllers by value, so that the
-/// simulator's step loop can inline them (`crl::sim` runs a loop specialised for two
-/// [`Braitenberg`] agents), and any other [`ReactiveController`] boxed.
+/// simulator's step loop calls their lane methods statically (inlined, in SIMD: a lane method
+/// is generic over the lane width, so it cannot be called through `dyn`), and any other
+/// [`ReactiveController`] boxed, which runs in lanes through the default lane method.
 pub enum Controller {
     /// The Braitenberg layer.
     Braitenberg(Braitenberg),
@@ -90,6 +148,32 @@ impl ReactiveController for Controller {
             Controller::Braitenberg(c) => c.reads(inhibition),
             Controller::ForwardOnly(c) => c.reads(inhibition),
             Controller::Custom(c) => c.reads(inhibition),
+        }
+    }
+    #[inline(always)]
+    fn wheels_lanes<const W: usize>(
+        &self,
+        p: &PerceptLanes<W>,
+        inh: &InhibitionLanes<W>,
+        out: &mut WheelLanes<W>,
+    ) {
+        match self {
+            Controller::Braitenberg(c) => c.wheels_lanes(p, inh, out),
+            Controller::ForwardOnly(c) => c.wheels_lanes(p, inh, out),
+            Controller::Custom(c) => c.wheels_lanes(p, inh, out),
+        }
+    }
+}
+
+impl Controller {
+    /// Whether agents with `self` and agents with `other` may share lanes: the same built-in
+    /// controller with the same parameters (a lane method computes every lane with one
+    /// controller). A custom controller shares with none, so each of its dyads runs alone.
+    pub fn shares_lanes(&self, other: &Controller) -> bool {
+        match (self, other) {
+            (Controller::Braitenberg(a), Controller::Braitenberg(b)) => a == b,
+            (Controller::ForwardOnly(a), Controller::ForwardOnly(b)) => a == b,
+            _ => false,
         }
     }
 }
@@ -376,6 +460,17 @@ impl Braitenberg {
 }
 
 impl ReactiveController for Braitenberg {
+    /// In SIMD: every lane's transfers, the inhibited behaviours left out by selects.
+    #[inline(always)]
+    fn wheels_lanes<const W: usize>(
+        &self,
+        p: &PerceptLanes<W>,
+        inh: &InhibitionLanes<W>,
+        out: &mut WheelLanes<W>,
+    ) {
+        self.braitenberg_lanes(p, inh, out);
+    }
+
     /// An inhibited behaviour's sensor pair is not read.
     fn reads(&self, inh: Inhibition) -> Reads {
         Reads {

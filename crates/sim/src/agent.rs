@@ -56,3 +56,16 @@ impl StepObserver for TrajectoryRecorder {
 }
 
 impl StepObserver for () {}
+
+/// An observer borrowed is an observer (the one-lane loop holds `&mut` the caller's).
+impl<O: StepObserver + ?Sized> StepObserver for &mut O {
+    fn round_start(&mut self, layout: &Layout, actions: [Action; 2], poses: &[Pose; 2]) {
+        (**self).round_start(layout, actions, poses)
+    }
+    fn step(&mut self, step: u32, poses: &[Pose; 2]) {
+        (**self).step(step, poses)
+    }
+    fn round_end(&mut self, round: u32, counted: bool) {
+        (**self).round_end(round, counted)
+    }
+}

@@ -1,26 +1,22 @@
 //! A dyad's rounds: one play of a round, everything between the plays ([`DyadRun`]: the spot
 //! draws, the choices, replays, learning, the records) and the records.
 //!
-//! The loop is generic over a [`StepObserver`] (the no-op `()` costs nothing) and does not
-//! allocate per step. The order inside a step is fixed: both agents sense (noise drawn for player
-//! 1 then player 2), both compute wheels, both move, contact is resolved, the rules judge.
-//! [`crate::lanes`] steps many dyads at once with the same operations and the same between-play
-//! code (`DyadRun`), for the same records.
+//! The plays are stepped by the one step loop of [`crate::lanes`], one dyad to a lane: a single
+//! lane for one dyad ([`simulate_dyad`], with its [`StepObserver`]), many side by side
+//! otherwise; everything between two plays is this module's `DyadRun`, whichever way.
 
 use crl_adaptive::{Action, Learner, State, Transition};
-use crl_body::{
-    Pose, Reads, Velocity, WheelCommand, resolve_bodies, resolve_contact, sense, step_body,
-    step_drive,
-};
-use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy, judge};
-use crl_reactive::{Controller, Inhibition, ReactiveController};
+use crl_body::{Pose, Reads};
+use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy};
+use crl_reactive::{Inhibition, ReactiveController};
 use rand::Rng;
 
 use crate::agent::{Agent, StepObserver};
 use crate::seed::{self, SimRng, Stream};
 use crate::world::{Launch, World};
 
-/// Play one round to its end: the resolution and the number of steps taken.
+/// Play one round to its end: the resolution and the number of steps taken. The play is
+/// stepped by the one step loop ([`crate::lanes`]) in a single lane.
 pub fn play_round<O: StepObserver>(
     world: &World,
     agents: &[Agent; 2],
@@ -32,7 +28,7 @@ pub fn play_round<O: StepObserver>(
 ) -> (Resolution, u32) {
     let play = Play::new(world, agents, *layout, actions, game_rng);
     obs.round_start(layout, actions, &play.poses);
-    play.run(world, agents, noise_rng, obs)
+    crate::lanes::play_alone(world, agents, &play, noise_rng, obs)
 }
 
 /// One play of a round, set up: the spots, the actions, the launch poses and what the layers
@@ -49,7 +45,7 @@ pub(crate) struct Play {
 impl Play {
     /// Launch the bodies (a ballistic launch at `none` draws its spot from `game_rng`) and turn
     /// the actions into inhibition.
-    fn new(
+    pub(crate) fn new(
         world: &World,
         agents: &[Agent; 2],
         layout: Layout,
@@ -88,147 +84,6 @@ impl Play {
             inhibition,
             reads,
         }
-    }
-
-    /// Step the play to its end, one body pair at a time.
-    fn run<O: StepObserver>(
-        &self,
-        world: &World,
-        agents: &[Agent; 2],
-        noise_rng: &mut SimRng,
-        obs: &mut O,
-    ) -> (Resolution, u32) {
-        let steps = Steps {
-            world,
-            layout: &self.layout,
-            inhibition: self.inhibition,
-            reads: self.reads,
-        };
-        // Two Braitenberg agents (every dynamic condition) get a loop with the controller inlined.
-        match (&agents[0].controller, &agents[1].controller) {
-            (Controller::Braitenberg(a), Controller::Braitenberg(b)) => {
-                steps.run([a, b], self.poses, noise_rng, obs)
-            }
-            (a, b) => steps.run([a, b], self.poses, noise_rng, obs),
-        }
-    }
-}
-
-/// What the steps of one round share.
-struct Steps<'a> {
-    world: &'a World,
-    layout: &'a Layout,
-    inhibition: [Inhibition; 2],
-    reads: [Reads; 2],
-}
-
-impl Steps<'_> {
-    /// Step the two bodies until the rules end the round or time runs out.
-    #[inline(always)]
-    fn run<C: ReactiveController, O: StepObserver>(
-        &self,
-        controllers: [&C; 2],
-        mut poses: [Pose; 2],
-        noise_rng: &mut SimRng,
-        obs: &mut O,
-    ) -> (Resolution, u32) {
-        let (world, layout) = (self.world, self.layout);
-        if !world.physics.is_settled_open() {
-            return self.run_physics(controllers, poses, noise_rng, obs);
-        }
-        for step in 1..=world.max_steps {
-            let cmds = self.commands(controllers, &poses, noise_rng);
-            for i in 0..2 {
-                step_drive(&mut poses[i], cmds[i], &world.drive, world.dt);
-            }
-            let [a, b] = &mut poses;
-            resolve_contact(&mut a.position, &mut b.position, world.contact_distance);
-            obs.step(step, &poses);
-            if let Some(r) = judge(
-                [poses[0].position, poses[1].position],
-                layout,
-                &world.arena,
-                &world.payoffs,
-            ) {
-                return (r, step);
-            }
-        }
-        let pos = [poses[0].position, poses[1].position];
-        (
-            Resolution::timed_out(pos, &world.arena, world.sensors.range),
-            world.max_steps,
-        )
-    }
-
-    /// Both bodies sense the state at the start of the step (noise for player 1, then player 2)
-    /// and their controllers give the wheel commands.
-    #[inline(always)]
-    fn commands<C: ReactiveController>(
-        &self,
-        controllers: [&C; 2],
-        poses: &[Pose; 2],
-        noise_rng: &mut SimRng,
-    ) -> [WheelCommand; 2] {
-        let layout = self.layout;
-        let mut cmds = [WheelCommand::default(); 2];
-        for i in 0..2 {
-            let percept = if self.reads[i].any() {
-                sense(
-                    &poses[i],
-                    [layout.high, layout.low, poses[1 - i].position],
-                    self.reads[i],
-                    &self.world.sensors,
-                    noise_rng,
-                )
-            } else {
-                Default::default()
-            };
-            cmds[i] = controllers[i].wheels(&percept, self.inhibition[i]);
-        }
-        cmds
-    }
-
-    /// [`Steps::run`] for any drive, contact and walls (`World::physics`): the same steps, with
-    /// each body's velocity carried from step to step (both at rest at the launch, as ref-2017's
-    /// `restart` stops both bodies before a round) and the contacts resolved by
-    /// [`resolve_bodies`].
-    fn run_physics<C: ReactiveController, O: StepObserver>(
-        &self,
-        controllers: [&C; 2],
-        mut poses: [Pose; 2],
-        noise_rng: &mut SimRng,
-        obs: &mut O,
-    ) -> (Resolution, u32) {
-        let (world, layout) = (self.world, self.layout);
-        let mut vel = [Velocity::default(); 2];
-        for step in 1..=world.max_steps {
-            let cmds = self.commands(controllers, &poses, noise_rng);
-            for i in 0..2 {
-                step_body(
-                    &mut poses[i],
-                    &mut vel[i],
-                    cmds[i],
-                    &world.physics.drive,
-                    world.dt,
-                );
-            }
-            let mut pos = [poses[0].position, poses[1].position];
-            resolve_bodies(&mut pos, &mut vel, &world.physics);
-            poses[0].position = pos[0];
-            poses[1].position = pos[1];
-            obs.step(step, &poses);
-            if let Some(r) = judge(pos, layout, &world.arena, &world.payoffs) {
-                return (r, step);
-            }
-        }
-        (
-            Resolution::timed_out(
-                [poses[0].position, poses[1].position],
-                &world.arena,
-                world.sensors.range,
-            ),
-            world.max_steps,
-        )
     }
 }
 
@@ -305,7 +160,8 @@ fn own_state(r: &Resolution, player: usize) -> State {
     }
 }
 
-/// Play a dyad's rounds with fresh agents.
+/// Play a dyad's rounds with fresh agents, watched by `obs`: the one step loop
+/// ([`crate::lanes`]) with a single lane.
 pub fn simulate_dyad<O: StepObserver>(
     world: &World,
     agents: [Agent; 2],
@@ -314,14 +170,7 @@ pub fn simulate_dyad<O: StepObserver>(
     dyad_seed: u64,
     obs: &mut O,
 ) -> DyadRecord {
-    let mut run = DyadRun::new(world, agents, rounds, dyad, dyad_seed);
-    while !run.done() {
-        let play = run.start_play();
-        obs.round_start(&play.layout, play.actions, &play.poses);
-        let (res, steps) = play.run(world, &run.agents, &mut run.noise, obs);
-        run.end_play(&play, res, steps, obs);
-    }
-    run.finish()
+    crate::lanes::simulate_alone(world, agents, rounds, dyad, dyad_seed, obs)
 }
 
 /// One dyad on its way through its rounds: everything between the plays (the spot draws, the

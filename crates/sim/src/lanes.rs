@@ -1,43 +1,40 @@
-//! Many dyads side by side: the step loop of [`crate::dyad`] run for [`LANES`] dyads at once, one
-//! per SIMD lane, for conditions whose two agents both have the Braitenberg reactive layer (every
-//! dynamic condition and reactive-only), under every drive, contact and walls option (the
-//! contact with walls and the impulse lane by lane, `resolve_lanes`).
+//! The one step loop: dyads stepped side by side, one per lane, generic over the lane width
+//! `W`. [`LANES`] lanes (one per SIMD lane) for the dyads of a chunk whose agents share their
+//! controllers (every dyad of a condition), one lane for a dyad watched by a [`StepObserver`]
+//! ([`simulate_dyad`]), a single play ([`crate::play_round`]), a dyad whose controllers are
+//! custom, and builds without wide SIMD registers. Every drive, contact and walls option is
+//! stepped here (the contact with walls and the impulse lane by lane, `resolve_lanes`).
 //!
 //! Each lane holds one dyad with its own random streams; when a lane's play ends, that dyad's
-//! round is judged, learnt from and recorded exactly as [`simulate_dyad`] does it, its next play
-//! starts in the same lane, and a finished dyad makes room for the next one waiting. The body and
-//! reactive layers' lane functions compute, lane by lane, the same floating-point operations as
-//! their one-body versions, so each dyad's record is bit for bit the record [`simulate_dyad`]
-//! gives; tests check this over whole conditions. Nothing in a dyad depends on which lane, batch
-//! or thread it ran in.
+//! round is judged, learnt from and recorded by the between-play code of [`crate::dyad`], its
+//! next play starts in the same lane, and a finished dyad makes room for the next one waiting.
+//! The body and reactive layers' lane functions compute, lane by lane, the same floating-point
+//! operations as their one-body versions, so a dyad's record does not depend on the lane width,
+//! its lane, batch or thread; tests check this over whole conditions.
 //!
 //! On x86-64 the loop is compiled three times, for the baseline instruction set, AVX2 and
 //! AVX-512F ([`Isa`]), and the widest the processor has is chosen at run time: the same
-//! operations, so the same bits, on wider registers.
+//! operations, so the same bits, on wider registers. The per-step loop does not allocate.
 
 use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
     drive_lanes, resolve_lanes, sense_lanes,
 };
-use crl_body::{Drive, Velocity, noise_terms};
+use crl_body::{Drive, Reads, Velocity, noise_terms};
 use crl_game::{Resolution, judge};
+use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
-use crl_reactive::{Braitenberg, Controller};
 
-use crate::agent::Agent;
-use crate::dyad::{DyadRecord, DyadRun, Play, simulate_dyad};
+use crate::agent::{Agent, StepObserver};
+use crate::dyad::{DyadRecord, DyadRun, Play};
+use crate::seed::SimRng;
 use crate::world::World;
+
+#[cfg(doc)]
+use crate::dyad::simulate_dyad;
 
 /// Dyads stepped side by side.
 pub const LANES: usize = 8;
-
-/// The two Braitenberg controllers of a dyad, if both agents have one.
-fn braitenbergs(agents: &[Agent; 2]) -> Option<[Braitenberg; 2]> {
-    match (&agents[0].controller, &agents[1].controller) {
-        (Controller::Braitenberg(a), Controller::Braitenberg(b)) => Some([*a, *b]),
-        _ => None,
-    }
-}
 
 /// A build of the lane loop: the same operations in the same order, on wider registers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -90,7 +87,7 @@ impl Isa {
 /// their controllers allow it: the records, in the order given, each equal to what
 /// [`simulate_dyad`] gives for it with the no-op observer. Runs the widest build the processor
 /// has ([`Isa::best`]); where that is the baseline (two lanes per register on x86-64, measured
-/// slower than one dyad at a time in `docs/performance.md`), runs the dyads one at a time.
+/// slower than one dyad at a time in `docs/performance.md`), runs the loop one lane wide.
 pub fn simulate_dyads(
     world: &World,
     dyads: &[(u32, u64)],
@@ -98,16 +95,14 @@ pub fn simulate_dyads(
     make: &mut dyn FnMut(u32) -> [Agent; 2],
 ) -> Vec<DyadRecord> {
     match Isa::best() {
-        Isa::Baseline => dyads
-            .iter()
-            .map(|&(d, seed)| simulate_dyad(world, make(d), rounds, d, seed, &mut ()))
-            .collect(),
+        Isa::Baseline => Batch::<1, ()>::new(world, dyads, rounds, make, [()]).run(),
         isa => simulate_dyads_on(isa, world, dyads, rounds, make),
     }
 }
 
-/// [`simulate_dyads`] in the build `isa`, or in the baseline build where the processor lacks
-/// it: the same records whichever runs (the tests run every build the processor has).
+/// [`simulate_dyads`] [`LANES`] wide in the build `isa`, or in the baseline build where the
+/// processor lacks it: the same records whichever runs (the tests run every build the
+/// processor has).
 pub fn simulate_dyads_on(
     isa: Isa,
     world: &World,
@@ -128,7 +123,44 @@ pub fn simulate_dyads_on(
         };
     }
     let _ = isa;
-    Batch::new(world, dyads, rounds, make).run()
+    Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
+}
+
+/// One dyad in a single lane, watched by `obs` ([`simulate_dyad`]).
+pub(crate) fn simulate_alone<O: StepObserver>(
+    world: &World,
+    agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    seed: u64,
+    obs: &mut O,
+) -> DyadRecord {
+    let mut agents = Some(agents);
+    let mut make = |_: u32| agents.take().expect("one dyad, made once");
+    let mut out = Batch::<1, &mut O>::new(world, &[(dyad, seed)], rounds, &mut make, [obs]).run();
+    out.pop().expect("one dyad, one record")
+}
+
+/// One play already launched (its start seen by `obs`), stepped to its end in a single lane
+/// with the sensor noise of `noise` ([`crate::play_round`]).
+pub(crate) fn play_alone<O: StepObserver>(
+    world: &World,
+    agents: &[Agent; 2],
+    play: &Play,
+    noise: &mut SimRng,
+    obs: &mut O,
+) -> (Resolution, u32) {
+    let mut s = Steps::<1>::default();
+    s.launch(0, play);
+    for step in 1..=world.max_steps {
+        s.draw_noise(0, noise, world);
+        s.step(world, agents);
+        obs.step(step, &s.poses_of(0));
+        if let Some(end) = s.judge(0, step, play, world) {
+            return end;
+        }
+    }
+    (s.timed_out(0, world), world.max_steps)
 }
 
 /// A build of the lane loop for a target feature: the one-line body of each, which the
@@ -144,7 +176,7 @@ macro_rules! lane_build {
             rounds: u32,
             make: &mut dyn FnMut(u32) -> [Agent; 2],
         ) -> Vec<DyadRecord> {
-            Batch::new(world, dyads, rounds, make).run()
+            Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
         }
     };
 }
@@ -162,6 +194,155 @@ lane_build!(
     "avx512f"
 );
 
+/// The bodies of `W` lanes, structure of arrays, and one step of all of them.
+struct Steps<const W: usize> {
+    poses: [PoseLanes<W>; 2],
+    /// The damped drive's velocities (unused by the settled drive).
+    vel: [VelocityLanes<W>; 2],
+    high: PointLanes<W>,
+    low: PointLanes<W>,
+    inhibition: [InhibitionLanes<W>; 2],
+    /// The pairs each player of each lane reads this play.
+    reads: [[Reads; W]; 2],
+    noise: [PerceptLanes<W>; 2],
+    percepts: [PerceptLanes<W>; 2],
+    wheels: [WheelLanes<W>; 2],
+}
+
+impl<const W: usize> Default for Steps<W> {
+    fn default() -> Self {
+        Self {
+            poses: Default::default(),
+            vel: Default::default(),
+            high: Default::default(),
+            low: Default::default(),
+            inhibition: Default::default(),
+            reads: [[Reads::NONE; W]; 2],
+            noise: Default::default(),
+            percepts: Default::default(),
+            wheels: Default::default(),
+        }
+    }
+}
+
+impl<const W: usize> Steps<W> {
+    /// Set lane `l` for the start of `play`.
+    #[inline(always)]
+    fn launch(&mut self, l: usize, play: &Play) {
+        for i in 0..2 {
+            self.poses[i].set(l, play.poses[i]);
+            // At rest at every launch (ref-2017's `restart` stops both bodies before a round).
+            self.vel[i].set(l, Velocity::default());
+            self.inhibition[i].set(l, play.inhibition[i]);
+            self.reads[i][l] = play.reads[i];
+        }
+        self.high.set(l, play.layout.high);
+        self.low.set(l, play.layout.low);
+    }
+
+    /// This step's sensor noise of lane `l` from its dyad's stream: player 1's draws, then
+    /// player 2's, only for the pairs each reads.
+    #[inline(always)]
+    fn draw_noise(&mut self, l: usize, rng: &mut SimRng, world: &World) {
+        for (i, n) in self.noise.iter_mut().enumerate() {
+            n.set(l, noise_terms(self.reads[i][l], &world.sensors, rng));
+        }
+    }
+
+    /// One step of every lane, with the controllers of `agents` (shared by every lane): both
+    /// bodies sense where both are at the start of the step, both controllers give wheel
+    /// commands, both bodies move, contacts are resolved.
+    #[inline(always)]
+    fn step(&mut self, world: &World, agents: &[Agent; 2]) {
+        for i in 0..2 {
+            // Only the pairs some lane reads are computed.
+            let compute = self.reads[i].iter().fold(Reads::NONE, |a, r| a.union(*r));
+            sense_lanes(
+                &self.poses[i],
+                [&self.high, &self.low, &self.poses[1 - i].position],
+                &world.sensors,
+                compute,
+                &self.noise[i],
+                &mut self.percepts[i],
+            );
+        }
+        for (i, agent) in agents.iter().enumerate() {
+            agent.controller.wheels_lanes(
+                &self.percepts[i],
+                &self.inhibition[i],
+                &mut self.wheels[i],
+            );
+        }
+        match &world.physics.drive {
+            Drive::Settled(_) => {
+                for (poses, cmd) in self.poses.iter_mut().zip(&self.wheels) {
+                    drive_lanes(poses, cmd, &world.drive, world.dt);
+                }
+            }
+            Drive::Damped(body) => {
+                for ((poses, vel), cmd) in
+                    self.poses.iter_mut().zip(&mut self.vel).zip(&self.wheels)
+                {
+                    damped_lanes(poses, vel, cmd, body, world.dt);
+                }
+            }
+        }
+        let [a, b] = &mut self.poses;
+        if world.physics.open_push_apart() {
+            contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+        } else {
+            resolve_lanes(
+                &mut a.position,
+                &mut b.position,
+                &mut self.vel,
+                &world.physics,
+            );
+        }
+    }
+
+    /// Both poses of lane `l`.
+    #[inline(always)]
+    fn poses_of(&self, l: usize) -> [crl_body::Pose; 2] {
+        [self.poses[0].get(l), self.poses[1].get(l)]
+    }
+
+    /// Both positions of lane `l`.
+    #[inline(always)]
+    fn positions(&self, l: usize) -> [glam::DVec2; 2] {
+        [self.poses[0].position.get(l), self.poses[1].position.get(l)]
+    }
+
+    /// Whether either body of lane `l` is within reach of a spot (only then can a play end
+    /// before its time runs out).
+    #[inline(always)]
+    fn near(&self, l: usize, world: &World) -> bool {
+        let [a, b] = self.positions(l);
+        world.arena.within_reach(a) | world.arena.within_reach(b)
+    }
+
+    /// The end of lane `l`'s play after its step `step`, if the rules end it: the resolution and
+    /// the steps taken.
+    #[inline(always)]
+    fn judge(&self, l: usize, step: u32, play: &Play, world: &World) -> Option<(Resolution, u32)> {
+        if !self.near(l, world) {
+            return None;
+        }
+        judge(
+            self.positions(l),
+            &play.layout,
+            &world.arena,
+            &world.payoffs,
+        )
+        .map(|r| (r, step))
+    }
+
+    /// Lane `l`'s play ended by its time running out, where the bodies stand.
+    #[inline(always)]
+    fn timed_out(&self, l: usize, world: &World) -> Resolution {
+        Resolution::timed_out(self.positions(l), &world.arena, world.sensors.range)
+    }
+}
+
 /// A dyad in a lane.
 struct Lane<'w> {
     run: DyadRun<'w>,
@@ -171,30 +352,27 @@ struct Lane<'w> {
     slot: usize,
 }
 
-/// The state of all lanes, structure of arrays, and the dyads waiting.
-struct Batch<'w, 'm> {
+/// The dyads of a batch: `W` lanes, each with its observer, and the dyads waiting.
+struct Batch<'w, 'm, const W: usize, O: StepObserver> {
     world: &'w World,
     dyads: &'w [(u32, u64)],
     rounds: u32,
     make: &'m mut dyn FnMut(u32) -> [Agent; 2],
     next: usize,
     out: Vec<Option<DyadRecord>>,
-    controllers: Option<[Braitenberg; 2]>,
-    lanes: [Option<Lane<'w>>; LANES],
-    poses: [PoseLanes<LANES>; 2],
-    /// The damped drive's velocities (unused by the settled drive).
-    vel: [VelocityLanes<LANES>; 2],
-    high: PointLanes<LANES>,
-    low: PointLanes<LANES>,
-    inhibition: [InhibitionLanes<LANES>; 2],
+    lanes: [Option<Lane<'w>>; W],
+    /// Lane `l`'s observer watches whichever dyad is in lane `l`.
+    obs: [O; W],
+    steps: Steps<W>,
 }
 
-impl<'w, 'm> Batch<'w, 'm> {
+impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
     fn new(
         world: &'w World,
         dyads: &'w [(u32, u64)],
         rounds: u32,
         make: &'m mut dyn FnMut(u32) -> [Agent; 2],
+        obs: [O; W],
     ) -> Self {
         Self {
             world,
@@ -203,35 +381,40 @@ impl<'w, 'm> Batch<'w, 'm> {
             make,
             next: 0,
             out: (0..dyads.len()).map(|_| None).collect(),
-            controllers: None,
             lanes: std::array::from_fn(|_| None),
-            poses: Default::default(),
-            vel: Default::default(),
-            high: Default::default(),
-            low: Default::default(),
-            inhibition: Default::default(),
+            obs,
+            steps: Steps::default(),
         }
     }
 
+    /// The agents of the first filled lane: every filled lane's controllers are theirs.
+    #[inline(always)]
+    fn lead(&self) -> Option<&[Agent; 2]> {
+        self.lanes.iter().flatten().next().map(|l| &l.run.agents)
+    }
+
+    /// Whether `agents` may join the filled lanes: one lane takes anyone; wider, the same
+    /// built-in controllers as the lanes already filled.
+    fn shares(&self, agents: &[Agent; 2]) -> bool {
+        W == 1
+            || match self.lead() {
+                None => true,
+                Some(lead) => {
+                    (0..2).all(|i| lead[i].controller.shares_lanes(&agents[i].controller))
+                }
+            }
+    }
+
     /// Put the next waiting dyad that can go side by side into lane `l` (running the others
-    /// one by one on the way), or leave the lane empty.
+    /// alone on the way), or leave the lane empty.
     fn fill(&mut self, l: usize) {
         while self.next < self.dyads.len() {
             let slot = self.next;
             self.next += 1;
             let (dyad, seed) = self.dyads[slot];
             let agents = (self.make)(dyad);
-            let lane_ready = self.world.max_steps > 0
-                && match (braitenbergs(&agents), self.controllers) {
-                    (Some(c), None) => {
-                        self.controllers = Some(c);
-                        true
-                    }
-                    (Some(c), Some(k)) => c == k,
-                    (None, _) => false,
-                };
-            if !lane_ready {
-                self.out[slot] = Some(simulate_dyad(
+            if !self.shares(&agents) {
+                self.out[slot] = Some(simulate_alone(
                     self.world,
                     agents,
                     self.rounds,
@@ -241,125 +424,77 @@ impl<'w, 'm> Batch<'w, 'm> {
                 ));
                 continue;
             }
-            let mut run = DyadRun::new(self.world, agents, self.rounds, dyad, seed);
-            if run.done() {
-                self.out[slot] = Some(run.finish());
-                continue;
+            let run = DyadRun::new(self.world, agents, self.rounds, dyad, seed);
+            if let Some(lane) = self.start(l, run, slot) {
+                self.lanes[l] = Some(lane);
+                return;
             }
-            let play = run.start_play();
-            self.launch(l, &play);
-            self.lanes[l] = Some(Lane {
-                run,
-                play,
-                step: 0,
-                slot,
-            });
-            return;
         }
         self.lanes[l] = None;
     }
 
-    /// Set lane `l`'s arrays for the start of `play`.
-    fn launch(&mut self, l: usize, play: &Play) {
-        for i in 0..2 {
-            self.poses[i].set(l, play.poses[i]);
-            // At rest at every launch (ref-2017's `restart`), as in the one-dyad loop.
-            self.vel[i].set(l, Velocity::default());
-            self.inhibition[i].set(l, play.inhibition[i]);
+    /// Start `run`'s next play in lane `l`: the lane, or `None` when the dyad has no round left
+    /// (its record is then in the output). With no step allowed, a play times out at its
+    /// launch, as it stands.
+    fn start(&mut self, l: usize, mut run: DyadRun<'w>, slot: usize) -> Option<Lane<'w>> {
+        while !run.done() {
+            let play = run.start_play();
+            self.obs[l].round_start(&play.layout, play.actions, &play.poses);
+            self.steps.launch(l, &play);
+            if self.world.max_steps > 0 {
+                return Some(Lane {
+                    run,
+                    play,
+                    step: 0,
+                    slot,
+                });
+            }
+            let end = self.steps.timed_out(l, self.world);
+            run.end_play(&play, end, 0, &mut self.obs[l]);
         }
-        self.high.set(l, play.layout.high);
-        self.low.set(l, play.layout.low);
+        self.out[slot] = Some(run.finish());
+        None
     }
 
     #[inline(always)]
     fn run(mut self) -> Vec<DyadRecord> {
-        for l in 0..LANES {
+        for l in 0..W {
             self.fill(l);
         }
-        let mut noise: [PerceptLanes<LANES>; 2] = Default::default();
-        let mut percepts: [PerceptLanes<LANES>; 2] = Default::default();
-        let mut wheels: [WheelLanes<LANES>; 2] = Default::default();
+        let world = self.world;
         while self.lanes.iter().any(Option::is_some) {
-            let world = self.world;
-            let [c0, c1] = self
-                .controllers
-                .expect("a lane is filled only once they are known");
-            // Noise, lane by lane from each dyad's stream: player 1's draws, then player 2's.
+            // Noise, lane by lane from each dyad's stream.
             for (l, lane) in self.lanes.iter_mut().enumerate() {
-                let Some(lane) = lane else { continue };
-                for (i, n) in noise.iter_mut().enumerate() {
-                    let reads = lane.play.reads[i];
-                    n.set(l, noise_terms(reads, &world.sensors, &mut lane.run.noise));
+                if let Some(lane) = lane {
+                    self.steps.draw_noise(l, &mut lane.run.noise, world);
                 }
             }
-            // Both bodies sense where both are at the start of the step.
-            for i in 0..2 {
-                sense_lanes(
-                    &self.poses[i],
-                    [&self.high, &self.low, &self.poses[1 - i].position],
-                    &world.sensors,
-                    &noise[i],
-                    &mut percepts[i],
-                );
-            }
-            c0.wheels_lanes(&percepts[0], &self.inhibition[0], &mut wheels[0]);
-            c1.wheels_lanes(&percepts[1], &self.inhibition[1], &mut wheels[1]);
-            match &world.physics.drive {
-                Drive::Settled(_) => {
-                    for (poses, cmd) in self.poses.iter_mut().zip(&wheels) {
-                        drive_lanes(poses, cmd, &world.drive, world.dt);
-                    }
-                }
-                Drive::Damped(body) => {
-                    for ((poses, vel), cmd) in self.poses.iter_mut().zip(&mut self.vel).zip(&wheels)
-                    {
-                        damped_lanes(poses, vel, cmd, body, world.dt);
-                    }
-                }
-            }
-            let [a, b] = &mut self.poses;
-            if world.physics.open_push_apart() {
-                contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
-            } else {
-                resolve_lanes(
-                    &mut a.position,
-                    &mut b.position,
-                    &mut self.vel,
-                    &world.physics,
-                );
-            }
-            let mut near = [false; LANES];
-            for (l, n) in near.iter_mut().enumerate() {
-                *n = world.arena.within_reach(a.position.get(l))
-                    | world.arena.within_reach(b.position.get(l));
-            }
-            for (l, near) in near.into_iter().enumerate() {
+            // The controllers every filled lane shares (a borrow of the lanes alone).
+            let lead = self.lanes.iter().flatten().next().map(|l| &l.run.agents);
+            self.steps.step(world, lead.expect("a lane is filled"));
+            for l in 0..W {
                 let Some(lane) = &mut self.lanes[l] else {
                     continue;
                 };
                 lane.step += 1;
-                let pos = [self.poses[0].position.get(l), self.poses[1].position.get(l)];
-                let end = match near
-                    .then(|| judge(pos, &lane.play.layout, &world.arena, &world.payoffs))
-                    .flatten()
-                {
-                    Some(r) => (r, lane.step),
-                    None if lane.step == world.max_steps => (
-                        Resolution::timed_out(pos, &world.arena, world.sensors.range),
-                        world.max_steps,
-                    ),
+                self.obs[l].step(lane.step, &self.steps.poses_of(l));
+                let end = match self.steps.judge(l, lane.step, &lane.play, world) {
+                    Some(end) => end,
+                    None if lane.step == world.max_steps => {
+                        (self.steps.timed_out(l, world), world.max_steps)
+                    }
                     None => continue,
                 };
-                lane.run.end_play(&lane.play, end.0, end.1, &mut ());
-                if lane.run.done() {
-                    let lane = self.lanes[l].take().expect("the lane is filled");
-                    self.out[lane.slot] = Some(lane.run.finish());
-                    self.fill(l);
-                } else {
-                    lane.play = lane.run.start_play();
-                    lane.step = 0;
-                    let play = lane.play;
-                    self.launch(l, &play);
+                let Lane {
+                    mut run,
+                    play,
+                    slot,
+                    ..
+                } = self.lanes[l].take().expect("the lane is filled");
+                run.end_play(&play, end.0, end.1, &mut self.obs[l]);
+                match self.start(l, run, slot) {
+                    Some(lane) => self.lanes[l] = Some(lane),
+                    None => self.fill(l),
                 }
             }
         }
