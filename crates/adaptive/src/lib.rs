@@ -1,7 +1,8 @@
 //! The adaptive layer of CRL (the paper's methods, Adaptive Layer): learning across rounds which spot to go for.
 //!
 //! Key types: the [`Learner`] trait (choose an action for a state with an injected RNG, learn from
-//! a [`Transition`], expose the policy and values), the paper's [`ActorCritic`], and alternatives
+//! a [`Transition`], expose the policy and values; optionally see a [`RoundContext`]: the round's
+//! index and the partner's last action and payoff), the paper's [`ActorCritic`], and alternatives
 //! for comparison and ablation: [`QLearning`] (softmax or epsilon-greedy), [`UniformRandom`],
 //! [`Fixed`] partners, [`TurnTaker`] and [`NoLearner`] (the adaptive layer switched off).
 //!
@@ -93,6 +94,28 @@ pub struct Transition {
     pub next: State,
 }
 
+/// What a learner may see of a round beyond its own state, action and payoff: the round's
+/// index and what its partner did. The simulator hands it to [`Learner::choose_in`] and
+/// [`Learner::learn_in`]; a learner that needs none of it implements only `choose` and `learn`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RoundContext {
+    /// 1-based index of the round: the one being chosen for (`choose_in`) or just counted
+    /// (`learn_in`). A replayed play keeps its round's index.
+    pub round: u32,
+    /// The partner's action and own payoff: in the last counted round for `choose_in` (`None`
+    /// before the first), in the round just counted for `learn_in`.
+    pub partner: Option<PartnerMove>,
+}
+
+/// The partner's side of a counted round.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PartnerMove {
+    /// The partner's action.
+    pub action: Action,
+    /// The partner's own payoff.
+    pub payoff: f64,
+}
+
 /// An adaptive-layer learner. One instance is one agent; a dyad gets two fresh instances.
 ///
 /// Contract (checked by the orchestrator's conformance check): `policy` returns three finite
@@ -105,6 +128,16 @@ pub trait Learner: Send {
     fn choose(&mut self, state: State, rng: &mut SimRng) -> Action;
     /// Learn from a counted round.
     fn learn(&mut self, t: &Transition);
+    /// Choose the action for this round in `state`, seeing the round's context. The simulator
+    /// calls this; the default ignores the context and calls [`choose`](Self::choose).
+    fn choose_in(&mut self, state: State, _cx: &RoundContext, rng: &mut SimRng) -> Action {
+        self.choose(state, rng)
+    }
+    /// Learn from a counted round, seeing its context. The simulator calls this; the default
+    /// ignores the context and calls [`learn`](Self::learn).
+    fn learn_in(&mut self, t: &Transition, _cx: &RoundContext) {
+        self.learn(t)
+    }
     /// Current `P(a | state)` in [`Action::ALL`] order.
     fn policy(&self, state: State) -> [f64; 3];
     /// Current value of each state in [`State::ALL`] order (`V(s)` for the actor-critic, `max_a Q`

@@ -5,13 +5,11 @@
 use crl_adaptive::{Learner, NoLearner};
 use crl_body::{Contact, DampedBody, Drive, DriveParams, Physics, Pose, SensorParams};
 use crl_game::Arena;
-use crl_inhibitor::PaperBridge;
-use crl_reactive::{Braitenberg, Controller, ForwardOnly};
-use crl_sim::{Agent, Launch, World};
+use crl_sim::{Agent, World};
 use glam::DVec2;
 
-use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment, Model};
-use crate::registry::{LearnerContext, Registry, RegistryError};
+use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment};
+use crate::registry::{ControllerContext, LearnerChoice, LearnerContext, Registry, RegistryError};
 
 /// Why a condition's agents could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -25,6 +23,9 @@ pub enum ComposeError {
         #[source]
         source: RegistryError,
     },
+    /// The model, or a part it names, is not registered.
+    #[error(transparent)]
+    Part(#[from] RegistryError),
 }
 
 /// The world of a condition of an experiment: arena, physics, sensors, time step and rules.
@@ -80,18 +81,24 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
     }
 }
 
-/// Build the two agents of a condition's model: the ablations are values here, not branches in
+/// Build the two agents of a condition's model: the model's [`AgentSpec`] from the registry,
+/// each part built by its name, so an ablation is a registered value, not a branch here or in
 /// the loop.
 pub fn build_agents(
     exp: &Experiment,
     cond: &ConditionSection,
     registry: &Registry,
 ) -> Result<[Agent; 2], ComposeError> {
+    let spec = registry.model(cond.model.as_str())?;
     let names = exp.learners_for(cond);
+    let cx = ControllerContext {
+        params: exp.reactive.params(),
+        payoff_scale: exp.reactive.payoff_scale(&cond.payoff),
+    };
     let mk = |player: usize| -> Result<Agent, ComposeError> {
-        let learner: Box<dyn Learner> = match cond.model {
-            Model::ReactiveOnly => Box::new(NoLearner),
-            _ => registry
+        let learner: Box<dyn Learner> = match spec.learner {
+            LearnerChoice::Off => Box::new(NoLearner),
+            LearnerChoice::Configured => registry
                 .make(
                     &names[player],
                     &LearnerContext {
@@ -103,26 +110,92 @@ pub fn build_agents(
                 )
                 .map_err(|source| ComposeError::Learner { player, source })?,
         };
-        let params = exp.reactive.params();
-        let (controller, launch): (Controller, Launch) = match cond.model {
-            Model::Crl | Model::ReactiveOnly => (
-                Braitenberg::new(params, exp.reactive.payoff_scale(&cond.payoff)).into(),
-                Launch::FromStart,
-            ),
-            Model::TdLearning | Model::AdaptiveOnly => (
-                ForwardOnly {
-                    forward: params.forward,
-                }
-                .into(),
-                Launch::AimAtChoice,
-            ),
-        };
         Ok(Agent {
             learner,
-            controller,
-            inhibitor: Box::new(PaperBridge),
-            launch,
+            controller: registry.make_controller(&spec.controller, &cx)?,
+            inhibitor: registry.make_bridge(&spec.bridge)?,
+            launch: registry.launch(&spec.launch)?,
         })
     };
     Ok([mk(0)?, mk(1)?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::registry::AgentSpec;
+    use crl_inhibitor::Inhibitor;
+    use crl_reactive::Controller;
+    use crl_sim::Launch;
+
+    fn experiment(model: &str) -> Experiment {
+        let text = format!(
+            "[[condition]]\nname = \"c\"\nmodel = \"{model}\"\npayoff = {{ high = 4, low = 1 }}\nrounds = 3\ndyads = 1\n"
+        );
+        Experiment::from_str_at(&text, std::path::Path::new("t.toml"), &[]).unwrap()
+    }
+
+    fn agents(model: &str, registry: &Registry) -> Result<[Agent; 2], ComposeError> {
+        let exp = experiment(model);
+        build_agents(&exp, &exp.conditions[0], registry)
+    }
+
+    #[test]
+    fn the_models_are_their_registered_parts() {
+        let reg = Registry::builtin();
+        let go_high = crl_adaptive::Action::GoHigh;
+        for (model, braitenberg, learner, launch) in [
+            ("crl", true, "actor-critic", Launch::FromStart),
+            ("td-learning", false, "actor-critic", Launch::AimAtChoice),
+            ("reactive-only", true, "none", Launch::FromStart),
+            ("adaptive-only", false, "actor-critic", Launch::AimAtChoice),
+        ] {
+            for a in agents(model, &reg).unwrap() {
+                assert_eq!(
+                    matches!(a.controller, Controller::Braitenberg(_)),
+                    braitenberg,
+                    "{model}"
+                );
+                assert_eq!(a.learner.name(), learner, "{model}");
+                assert_eq!(a.launch, launch, "{model}");
+                // The paper's bridge: go-high inhibits low seeking.
+                assert!(a.inhibitor.inhibition(go_high).seek_low, "{model}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_is_a_value_in_the_registry() {
+        // Re-registering `crl` without a bridge: the same model name, other parts.
+        let mut reg = Registry::builtin();
+        reg.register_model(
+            "crl",
+            AgentSpec {
+                controller: "braitenberg".into(),
+                learner: LearnerChoice::Configured,
+                bridge: "none".into(),
+                launch: "from-start".into(),
+            },
+        );
+        for a in agents("crl", &reg).unwrap() {
+            assert_eq!(
+                a.inhibitor.inhibition(crl_adaptive::Action::GoHigh),
+                ().inhibition(crl_adaptive::Action::GoHigh)
+            );
+        }
+        reg.register_model(
+            "crl",
+            AgentSpec {
+                controller: "wobbly".into(),
+                learner: LearnerChoice::Configured,
+                bridge: "paper".into(),
+                launch: "from-start".into(),
+            },
+        );
+        let e = agents("crl", &reg).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "unknown controller `wobbly`; registered: braitenberg, forward-only"
+        );
+    }
 }

@@ -1,8 +1,13 @@
-//! The learner registry: learners chosen by name in the experiment file.
+//! The registry: every part of an agent chosen by name. Learners are named in the experiment
+//! file; reactive controllers, inhibitor bridges and launch rules are named by the models, and a
+//! model (a condition's `model`, including the ablations `reactive-only` and `adaptive-only`) is
+//! an [`AgentSpec`]: which of each an agent is made of. Composition is data: a new variant or
+//! ablation is a registered name, not a branch in the code that builds agents.
 //!
-//! An explicit map from names to factories. The built-ins are registered by
-//! [`Registry::builtin`]; a researcher adds their own with one [`Registry::register`] call from
-//! their own crate, with no link-time tricks, and passes the registry to the runner.
+//! Explicit maps from names to factories. The built-ins are registered by
+//! [`Registry::builtin`]; a researcher adds their own with one [`Registry::register`] (or
+//! `register_controller`, `register_bridge`, `register_model`) call from their own crate, with no
+//! link-time tricks, and passes the registry to the runner.
 
 use std::collections::BTreeMap;
 
@@ -11,6 +16,9 @@ use crl_adaptive::{
     QLearningParams, TurnTaker, UniformRandom,
 };
 use crl_game::Payoffs;
+use crl_inhibitor::{Inhibitor, PaperBridge};
+use crl_reactive::{Braitenberg, BraitenbergParams, Controller, ForwardOnly};
+use crl_sim::Launch;
 use serde::Deserialize;
 
 /// What a factory gets to build one learner.
@@ -95,17 +103,98 @@ pub enum RegistryError {
         #[source]
         source: LearnerError,
     },
+    /// No part of this kind is registered under the name.
+    #[error("unknown {kind} `{name}`; registered: {registered}")]
+    UnknownPart {
+        /// `model`, `controller`, `bridge` or `launch rule`.
+        kind: &'static str,
+        /// The name asked for.
+        name: String,
+        /// The registered names of that kind, comma-separated.
+        registered: String,
+    },
+}
+
+/// Which learner an agent of a model has.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LearnerChoice {
+    /// The learner the condition names (`learners`, or `adaptive.learners`).
+    Configured,
+    /// The adaptive layer switched off ([`crl_adaptive::NoLearner`]), whatever is configured.
+    Off,
+}
+
+/// What an agent of a model is made of, each part by its registered name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AgentSpec {
+    /// The reactive controller.
+    pub controller: String,
+    /// The adaptive learner.
+    pub learner: LearnerChoice,
+    /// The inhibitor bridge between the two layers.
+    pub bridge: String,
+    /// How the body starts a round.
+    pub launch: String,
+}
+
+impl AgentSpec {
+    fn new(controller: &str, learner: LearnerChoice, bridge: &str, launch: &str) -> Self {
+        Self {
+            controller: controller.to_owned(),
+            learner,
+            bridge: bridge.to_owned(),
+            launch: launch.to_owned(),
+        }
+    }
+}
+
+/// What a controller factory gets: the experiment's reactive parameters for the condition.
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerContext {
+    /// The resolved `[reactive]` parameters.
+    pub params: BraitenbergParams,
+    /// The payoff scale of the gains that scale with stakes (the condition's high payoff, or
+    /// the fixed reference payoff when stakes scaling is off).
+    pub payoff_scale: f64,
+}
+
+/// Builds one agent's reactive controller.
+pub type ControllerFactory = Box<dyn Fn(&ControllerContext) -> Controller + Send + Sync>;
+
+/// Builds one agent's inhibitor bridge.
+pub type BridgeFactory = Box<dyn Fn() -> Box<dyn Inhibitor> + Send + Sync>;
+
+/// The registered names of a map, comma-separated.
+fn names_of<V>(m: &BTreeMap<String, V>) -> String {
+    m.keys().map(String::as_str).collect::<Vec<_>>().join(", ")
+}
+
+/// The part registered under `name`, or the error naming what is.
+fn part<'a, V>(
+    m: &'a BTreeMap<String, V>,
+    kind: &'static str,
+    name: &str,
+) -> Result<&'a V, RegistryError> {
+    m.get(name).ok_or_else(|| RegistryError::UnknownPart {
+        kind,
+        name: name.to_owned(),
+        registered: names_of(m),
+    })
 }
 
 /// Builds one fresh learner for one agent of one dyad.
 pub type LearnerFactory =
     Box<dyn Fn(&LearnerContext<'_>) -> Result<Box<dyn Learner>, LearnerError> + Send + Sync>;
 
-/// Learners by name.
+/// Learners, controllers, bridges, launch rules and models by name.
 pub struct Registry {
     factories: BTreeMap<String, LearnerFactory>,
     /// The keys each learner takes under `[adaptive.params.<name>]`.
     keys: BTreeMap<String, Vec<String>>,
+    controllers: BTreeMap<String, ControllerFactory>,
+    bridges: BTreeMap<String, BridgeFactory>,
+    launches: BTreeMap<String, Launch>,
+    models: BTreeMap<String, AgentSpec>,
 }
 
 /// What is wrong with the `[adaptive.params]` tables of an experiment.
@@ -206,12 +295,98 @@ fn unit(key: &'static str, value: f64) -> Result<f64, LearnerError> {
 }
 
 impl Registry {
-    /// An empty registry.
+    /// A registry with no learners, and the built-in controllers (`braitenberg`,
+    /// `forward-only`), bridges (`paper`, `none`), launch rules (`from-start`,
+    /// `aim-at-choice`) and models (`crl`, `td-learning`, `reactive-only`, `adaptive-only`),
+    /// so that the learners registered into it run in every model.
     pub fn empty() -> Self {
-        Self {
+        let mut r = Self {
             factories: BTreeMap::new(),
             keys: BTreeMap::new(),
-        }
+            controllers: BTreeMap::new(),
+            bridges: BTreeMap::new(),
+            launches: BTreeMap::new(),
+            models: BTreeMap::new(),
+        };
+        r.register_controller("braitenberg", |cx| {
+            Braitenberg::new(cx.params, cx.payoff_scale).into()
+        });
+        // The reactive layer switched off: straight ahead at the forward constant.
+        r.register_controller("forward-only", |cx| {
+            ForwardOnly {
+                forward: cx.params.forward,
+            }
+            .into()
+        });
+        r.register_bridge("paper", || Box::new(PaperBridge));
+        r.register_bridge("none", || Box::new(()));
+        r.register_launch("from-start", Launch::FromStart);
+        r.register_launch("aim-at-choice", Launch::AimAtChoice);
+        use LearnerChoice::{Configured, Off};
+        let dynamic = AgentSpec::new("braitenberg", Configured, "paper", "from-start");
+        let ballistic = AgentSpec::new("forward-only", Configured, "paper", "aim-at-choice");
+        r.register_model("crl", dynamic.clone());
+        r.register_model("td-learning", ballistic.clone());
+        // The ablations: the adaptive layer off (dynamic), the reactive layer off (ballistic).
+        r.register_model(
+            "reactive-only",
+            AgentSpec {
+                learner: Off,
+                ..dynamic
+            },
+        );
+        r.register_model("adaptive-only", ballistic);
+        r
+    }
+
+    /// Register (or replace) a reactive controller under `name`.
+    pub fn register_controller<F>(&mut self, name: &str, factory: F)
+    where
+        F: Fn(&ControllerContext) -> Controller + Send + Sync + 'static,
+    {
+        self.controllers.insert(name.to_owned(), Box::new(factory));
+    }
+
+    /// Register (or replace) an inhibitor bridge under `name`.
+    pub fn register_bridge<F>(&mut self, name: &str, factory: F)
+    where
+        F: Fn() -> Box<dyn Inhibitor> + Send + Sync + 'static,
+    {
+        self.bridges.insert(name.to_owned(), Box::new(factory));
+    }
+
+    /// Register (or replace) a launch rule under `name`.
+    pub fn register_launch(&mut self, name: &str, launch: Launch) {
+        self.launches.insert(name.to_owned(), launch);
+    }
+
+    /// Register (or replace) a model under `name`: what its agents are made of.
+    pub fn register_model(&mut self, name: &str, spec: AgentSpec) {
+        self.models.insert(name.to_owned(), spec);
+    }
+
+    /// The parts of the model `name`.
+    pub fn model(&self, name: &str) -> Result<&AgentSpec, RegistryError> {
+        part(&self.models, "model", name)
+    }
+
+    /// Build the controller `name`.
+    pub fn make_controller(
+        &self,
+        name: &str,
+        cx: &ControllerContext,
+    ) -> Result<Controller, RegistryError> {
+        Ok(part(&self.controllers, "controller", name)?(cx))
+    }
+
+    /// Build the bridge `name`.
+    pub fn make_bridge(&self, name: &str) -> Result<Box<dyn Inhibitor>, RegistryError> {
+        Ok(part(&self.bridges, "bridge", name)?())
+    }
+
+    /// The launch rule `name`.
+    pub fn launch(&self, name: &str) -> Result<Launch, RegistryError> {
+        part(&self.launches, "launch rule", name).copied()
     }
 
     /// The built-in learners: `actor-critic` (the paper's), `q-softmax`, `q-epsilon-greedy`,

@@ -5,7 +5,7 @@
 //! lane for one dyad ([`simulate_dyad`], with its [`StepObserver`]), many side by side
 //! otherwise; everything between two plays is this module's `DyadRun`, whichever way.
 
-use crl_adaptive::{Action, Learner, State, Transition};
+use crl_adaptive::{Action, Learner, PartnerMove, RoundContext, State, Transition};
 use crl_body::{Pose, Reads};
 use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy};
 use crl_reactive::{Inhibition, ReactiveController};
@@ -187,6 +187,8 @@ pub(crate) struct DyadRun<'w> {
     pub(crate) noise: SimRng,
     lrng: [SimRng; 2],
     state: [State; 2],
+    /// Each player's action and payoff in the last counted round.
+    last: [Option<PartnerMove>; 2],
     records: Vec<RoundRecord>,
     history: Vec<[[[f64; 3]; 3]; 2]>,
     /// The round being played, 1-based.
@@ -215,6 +217,7 @@ impl<'w> DyadRun<'w> {
                 seed::rng(seed, Stream::Learner2),
             ],
             state: [State::Tie; 2],
+            last: [None; 2],
             // Grown as rounds are played (one push a round, amortised): reserving `rounds` up
             // front would ask for all of a huge count at once.
             records: Vec::with_capacity((rounds as usize).min(1024)),
@@ -232,13 +235,18 @@ impl<'w> DyadRun<'w> {
     /// Draw the spots, let both learners choose, and launch the next play.
     pub(crate) fn start_play(&mut self) -> Play {
         let layout = Layout::draw(&self.world.arena, &mut self.game);
+        let cx = |partner: usize| RoundContext {
+            round: self.round,
+            partner: self.last[partner],
+        };
+        let (cx0, cx1) = (cx(1), cx(0));
         let actions = [
             self.agents[0]
                 .learner
-                .choose(self.state[0], &mut self.lrng[0]),
+                .choose_in(self.state[0], &cx0, &mut self.lrng[0]),
             self.agents[1]
                 .learner
-                .choose(self.state[1], &mut self.lrng[1]),
+                .choose_in(self.state[1], &cx1, &mut self.lrng[1]),
         ];
         Play::new(self.world, &self.agents, layout, actions, &mut self.game)
     }
@@ -263,14 +271,26 @@ impl<'w> DyadRun<'w> {
         }
         obs.round_end(self.round, true);
         let next = [own_state(&res, 0), own_state(&res, 1)];
+        let moves = [0, 1].map(|i| PartnerMove {
+            action: play.actions[i],
+            payoff: res.payoffs[i],
+        });
         for (i, agent) in self.agents.iter_mut().enumerate() {
-            agent.learner.learn(&Transition {
-                prev: self.state[i],
-                action: play.actions[i],
-                payoff: res.payoffs[i],
-                next: next[i],
-            });
+            let cx = RoundContext {
+                round: self.round,
+                partner: Some(moves[1 - i]),
+            };
+            agent.learner.learn_in(
+                &Transition {
+                    prev: self.state[i],
+                    action: play.actions[i],
+                    payoff: res.payoffs[i],
+                    next: next[i],
+                },
+                &cx,
+            );
         }
+        self.last = moves.map(Some);
         self.records.push(RoundRecord {
             round: self.round,
             high_at: play.layout.high_at,
@@ -358,5 +378,93 @@ mod tests {
         assert!(run.records.capacity() <= 1024, "{}", run.records.capacity());
         let run = DyadRun::new(&world, agents(), 3, 0, 1);
         assert!(run.records.capacity() >= 3);
+    }
+
+    /// Plays a fixed action and logs every context it is handed.
+    struct Spy {
+        action: Action,
+        log: std::sync::Arc<std::sync::Mutex<Vec<(&'static str, RoundContext)>>>,
+    }
+    impl Learner for Spy {
+        fn name(&self) -> &str {
+            "spy"
+        }
+        fn choose(&mut self, _: State, _: &mut SimRng) -> Action {
+            unreachable!("the simulator calls choose_in")
+        }
+        fn learn(&mut self, _: &Transition) {
+            unreachable!("the simulator calls learn_in")
+        }
+        fn choose_in(&mut self, _: State, cx: &RoundContext, _: &mut SimRng) -> Action {
+            self.log.lock().unwrap().push(("choose", *cx));
+            self.action
+        }
+        fn learn_in(&mut self, _: &Transition, cx: &RoundContext) {
+            self.log.lock().unwrap().push(("learn", *cx));
+        }
+        fn policy(&self, _: State) -> [f64; 3] {
+            let mut p = [0.0; 3];
+            p[self.action.index()] = 1.0;
+            p
+        }
+    }
+
+    #[test]
+    fn a_learner_sees_the_round_and_its_partners_last_action_and_payoff() {
+        let world = crate::world::tests::paper_world();
+        let logs = [(); 2].map(|_| std::sync::Arc::new(std::sync::Mutex::new(Vec::new())));
+        let actions = [Action::GoHigh, Action::GoLow];
+        let agents = [0, 1].map(|i| Agent {
+            learner: Box::new(Spy {
+                action: actions[i],
+                log: logs[i].clone(),
+            }),
+            controller: ForwardOnly { forward: 0.3 }.into(),
+            inhibitor: Box::new(PaperBridge),
+            launch: Launch::AimAtChoice,
+        });
+        let rec = simulate_dyad(&world, agents, 4, 0, 9, &mut ());
+        assert_eq!(rec.rounds.len(), 4);
+        // Each goes straight for its own spot: the high payoff to player 1 in every round.
+        assert!(
+            rec.rounds.iter().all(|r| r.payoffs == [4.0, 1.0]),
+            "{rec:?}"
+        );
+        for (i, log) in logs.iter().enumerate() {
+            let log = log.lock().unwrap();
+            let partner = |r: &RoundRecord| {
+                Some(PartnerMove {
+                    action: r.actions[1 - i],
+                    payoff: r.payoffs[1 - i],
+                })
+            };
+            let mut want = Vec::new();
+            for (k, r) in rec.rounds.iter().enumerate() {
+                let before = k.checked_sub(1).map(|j| &rec.rounds[j]).and_then(partner);
+                want.push((
+                    "choose",
+                    RoundContext {
+                        round: r.round,
+                        partner: before,
+                    },
+                ));
+                want.push((
+                    "learn",
+                    RoundContext {
+                        round: r.round,
+                        partner: partner(r),
+                    },
+                ));
+            }
+            assert_eq!(*log, want, "player {}", i + 1);
+        }
+        // Hand-checked: player 1's partner went low and got 1 in the round before round 2.
+        assert_eq!(
+            logs[0].lock().unwrap()[2].1.partner,
+            Some(PartnerMove {
+                action: Action::GoLow,
+                payoff: 1.0
+            })
+        );
     }
 }
