@@ -77,10 +77,7 @@ pub fn registry() -> Result<Registry, ConformanceError> {
     registry.register_with_params(NAME, &["epsilon"], |cx| {
         let params: WslsParams = cx.parse()?;
         if !(0.0..=1.0).contains(&params.epsilon) {
-            return Err(format!(
-                "`epsilon` = {}: a number in [0, 1]",
-                params.epsilon
-            ));
+            return Err(format!("`epsilon` = {}: a number in [0, 1]", params.epsilon).into());
         }
         Ok(Box::new(WinStayLoseShift { params, last: None }))
     });

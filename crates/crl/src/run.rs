@@ -6,22 +6,22 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::config::{ConditionSection, Experiment};
-use crate::lanes::{LANES, simulate_dyads};
+use crate::compose::{build_agents, world};
+use crate::config::Experiment;
 use crate::registry::Registry;
 use crate::results::ResultsError;
-use crate::results::writer::{Writers, adaptive_counts};
-use crate::score::{ConditionAccumulator, MetricSummary, score_dyad};
-use crate::seed;
-use crate::sim::{DyadRecord, TrajectoryRecorder, World, build_agents, simulate_dyad};
+use crate::results::writer::Writers;
+pub use crate::simulate::{
+    ROUNDS_PER_BATCH, batch_dyads, condition_metrics, outcomes, simulate_chunked, simulate_one,
+};
 use crate::summary::Summary;
+use crl_sim::{DyadRecord, TrajectoryRecorder, seed, simulate_dyad};
 
 // Kept here for this session so code written against the old paths still compiles; their
 // home is `crate::plan` and `crate::results`.
 pub use crate::plan::{Job, jobs_of};
 pub use crate::results::files::{OUTPUT_FILES, trajectory_path, write_all};
 pub use crate::results::trajectory::{Trajectory, read_trajectory};
-pub use crate::results::writer::outcomes;
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
@@ -80,17 +80,6 @@ impl RunOptions {
             shard: crate::results::Shard::ALL,
         }
     }
-}
-
-/// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
-/// dyad): the records of a batch are kept until its rows are written.
-pub const ROUNDS_PER_BATCH: u64 = 1 << 22;
-
-/// The dyads of one batch: `batch`, or fewer when the rounds of that many dyads would exceed
-/// [`ROUNDS_PER_BATCH`]. Batching changes no output byte.
-pub fn batch_dyads(batch: usize, rounds: u32) -> u32 {
-    let fit = (ROUNDS_PER_BATCH / (rounds as u64).max(1)).max(1);
-    (batch as u64).clamp(1, fit).min(u32::MAX as u64) as u32
 }
 
 /// Run every condition of `exp` and write `rounds.csv`, `dyads.csv`, `policies.csv`,
@@ -312,9 +301,9 @@ pub fn validate_jobs(
             j.exp.adaptive.actor_critic,
             j.cond.payoff,
         )?;
-        build_agents(&j.exp, &j.cond, registry).map_err(|message| RunError::Learner {
+        build_agents(&j.exp, &j.cond, registry).map_err(|e| RunError::Learner {
             condition: j.cond.name.clone(),
-            message,
+            message: e.to_string(),
         })?;
     }
     if let Some(t) = humans {
@@ -367,7 +356,7 @@ fn run_condition(
     cp: &CheckpointCtx,
 ) -> Result<(), RunError> {
     let (exp, cond) = (&job.exp, &job.cond);
-    let world = World::new(exp, cond);
+    let world = world(exp, cond);
     let batch = batch_dyads(opts.batch, cond.rounds);
     let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
     let mut start = dyads.start;
@@ -426,87 +415,4 @@ fn run_condition(
         start = end;
     }
     Ok(())
-}
-
-/// The dyads `(index, seed)` side by side ([`simulate_dyads`]) in chunks spread over the current
-/// rayon pool: the records in the order given. A chunk is the dyads shared evenly over the
-/// threads, at most 64 (a chunk's lanes empty only at its end) and at least one set of lanes.
-/// The chunking cannot change a record.
-fn simulate_chunked(
-    world: &World,
-    dyads: &[(u32, u64)],
-    rounds: u32,
-    make: &(dyn Fn(u32) -> [crate::sim::Agent; 2] + Sync),
-) -> Vec<DyadRecord> {
-    let chunk = dyads
-        .len()
-        .div_ceil(rayon::current_num_threads())
-        .clamp(LANES, 64);
-    dyads
-        .par_chunks(chunk)
-        .flat_map_iter(|c| simulate_dyads(world, c, rounds, &mut |d| make(d)))
-        .collect()
-}
-
-/// Metrics of a condition run in memory without writing anything (tests, sweeps of dt).
-pub fn condition_metrics(
-    exp: &Experiment,
-    cond: &ConditionSection,
-    registry: &Registry,
-) -> Result<(MetricSummary, ConditionAccumulator), String> {
-    // Build one pair first so that a bad learner is an error, not a panic in a worker.
-    build_agents(exp, cond, registry)?;
-    let make = |_: u32| build_agents(exp, cond, registry).expect("built once above");
-    let world = World::new(exp, cond);
-    let batch = batch_dyads(usize::MAX, cond.rounds);
-    let mut acc = ConditionAccumulator::default();
-    let mut start = 0;
-    // Batch by batch, so that the records in memory do not grow with the dyads.
-    while start < cond.dyads {
-        let end = cond.dyads.min(start.saturating_add(batch));
-        let list: Vec<(u32, u64)> = (start..end)
-            .map(|d| {
-                (
-                    d,
-                    seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64),
-                )
-            })
-            .collect();
-        for d in &simulate_chunked(&world, &list, cond.rounds, &make) {
-            acc.add(&score_dyad(&outcomes(d), cond.payoff.high, cond.payoff.low));
-            for a in adaptive_counts(d) {
-                acc.add_reliance(a, d.rounds.len());
-            }
-        }
-        start = end;
-    }
-    Ok((acc.metrics(), acc))
-}
-
-/// Simulate dyad `d` of a job exactly as a run does (same seed, same streams), in memory.
-pub fn simulate_one<O: crate::sim::StepObserver>(
-    job: &Job,
-    registry: &Registry,
-    d: u32,
-    obs: &mut O,
-) -> Result<DyadRecord, String> {
-    let world = World::new(&job.exp, &job.cond);
-    let agents = build_agents(&job.exp, &job.cond, registry)?;
-    let s = seed::dyad_seed(job.exp.experiment.seed, &job.cond.name, d as u64);
-    Ok(simulate_dyad(&world, agents, job.cond.rounds, d, s, obs))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn batches_are_cut_to_the_rounds_they_hold() {
-        assert_eq!(batch_dyads(1024, 50), 1024);
-        assert_eq!(batch_dyads(1024, 1_000_000), 4);
-        assert_eq!(batch_dyads(1024, u32::MAX), 1);
-        assert_eq!(batch_dyads(0, 5), 1);
-        assert_eq!(batch_dyads(usize::MAX, 1), ROUNDS_PER_BATCH as u32);
-        assert!(batch_dyads(usize::MAX, 60) as u64 * 60 <= ROUNDS_PER_BATCH);
-    }
 }

@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 use super::schema::{DyadRow, PolicyRow, RoundRow, header, split_seed};
 use super::{CSV_FILES, Checkpoint, ResultsError, csv_err, hex, io};
 use crate::config::ConditionSection;
-use crate::score::{RoundOutcome, score_dyad};
+use crate::score::score_dyad;
 use crate::sim::DyadRecord;
 
 /// The header line of each CSV file, exactly as the csv writer makes it from the row types.
@@ -31,27 +31,8 @@ pub fn empty_hashes() -> [String; 3] {
     std::array::from_fn(|_| hex(&Sha256::new().finalize()))
 }
 
-/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
-pub fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
-    [0, 1].map(|p| {
-        d.rounds
-            .iter()
-            .filter(|r| r.actions[p].is_adaptive())
-            .count()
-    })
-}
-
-/// The model's per-round records as the metrics see them.
-pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
-    d.rounds
-        .iter()
-        .map(|r| RoundOutcome {
-            high_winner: r.high_winner,
-            top_taker: r.top_taker,
-            points: r.payoffs[0] + r.payoffs[1],
-        })
-        .collect()
-}
+// The records' adaptive counts and outcomes, as the summary sees them, are the in-memory runs'.
+pub use crate::simulate::{adaptive_counts, outcomes};
 
 /// A file that hashes every byte written to it.
 pub(crate) struct Hashing {

@@ -1,0 +1,201 @@
+//! The seam between the configuration and the simulation core: a validated [`Experiment`] and
+//! one of its conditions, with a [`Registry`], become a [`World`] and two [`Agent`]s of
+//! `crl-sim`. Nothing else in the crate builds a world or an agent.
+
+use crl_adaptive::{Learner, NoLearner};
+use crl_body::{Contact, DampedBody, Drive, DriveParams, Physics, Pose, SensorParams};
+use crl_game::Arena;
+use crl_sim::{Agent, World};
+use glam::DVec2;
+
+use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment};
+use crate::registry::{ControllerContext, LearnerChoice, LearnerContext, Registry, RegistryError};
+
+/// Why a condition's agents could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ComposeError {
+    /// A player's learner could not be made.
+    #[error("{source}")]
+    Learner {
+        /// 0 for player 1, 1 for player 2.
+        player: usize,
+        /// The registry's reason.
+        #[source]
+        source: RegistryError,
+    },
+    /// The model, or a part it names, is not registered.
+    #[error(transparent)]
+    Part(#[from] RegistryError),
+}
+
+/// The world of a condition of an experiment: arena, physics, sensors, time step and rules.
+pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
+    let a = &exp.arena;
+    let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
+    let s = &exp.sensors;
+    let drive = DriveParams {
+        k_v: exp.body.k_v,
+        k_w: exp.body.k_w,
+    };
+    let physics = Physics {
+        drive: match exp.body.drive {
+            DriveKind::Settled => Drive::Settled(drive),
+            DriveKind::Damped => {
+                Drive::Damped(DampedBody::new(exp.body.damped.params(), a.body_radius))
+            }
+        },
+        contact: match exp.body.contact {
+            ContactKind::PushApart => Contact::PushApart,
+            ContactKind::Impulse => Contact::Impulse(exp.body.impulse.params()),
+        },
+        walls: a.walls.walls(),
+        radius: a.body_radius,
+    };
+    World {
+        arena: Arena {
+            top: v(a.top),
+            bottom: v(a.bottom),
+            reach_radius: a.reach_radius,
+            tie_radius: a.tie_radius,
+        },
+        starts: [
+            Pose::new(v(a.start_1), a.heading_1_deg.to_radians()),
+            Pose::new(v(a.start_2), a.heading_2_deg.to_radians()),
+        ],
+        contact_distance: 2.0 * a.body_radius,
+        drive,
+        physics,
+        sensors: SensorParams {
+            range: s.range,
+            agent_angle: s.agent_angle_deg.to_radians(),
+            high_angle: s.high_angle_deg.to_radians(),
+            low_angle: s.low_angle_deg.to_radians(),
+            agent_noise: s.agent_noise,
+            spot_noise: s.spot_noise,
+        },
+        dt: exp.body.dt,
+        max_steps: exp.max_steps(),
+        payoffs: cond.payoff,
+        timeout_policy: exp.rounds.timeout_policy,
+        max_replays: exp.rounds.max_replays,
+    }
+}
+
+/// Build the two agents of a condition's model: the model's [`AgentSpec`] from the registry,
+/// each part built by its name, so an ablation is a registered value, not a branch here or in
+/// the loop.
+pub fn build_agents(
+    exp: &Experiment,
+    cond: &ConditionSection,
+    registry: &Registry,
+) -> Result<[Agent; 2], ComposeError> {
+    let spec = registry.model(cond.model.as_str())?;
+    let names = exp.learners_for(cond);
+    let cx = ControllerContext {
+        params: exp.reactive.params(),
+        payoff_scale: exp.reactive.payoff_scale(&cond.payoff),
+    };
+    let mk = |player: usize| -> Result<Agent, ComposeError> {
+        let learner: Box<dyn Learner> = match spec.learner {
+            LearnerChoice::Off => Box::new(NoLearner),
+            LearnerChoice::Configured => registry
+                .make(
+                    &names[player],
+                    &LearnerContext {
+                        params: exp.adaptive.params.get(&names[player]),
+                        actor_critic: exp.adaptive.actor_critic,
+                        payoffs: cond.payoff,
+                        player,
+                    },
+                )
+                .map_err(|source| ComposeError::Learner { player, source })?,
+        };
+        Ok(Agent {
+            learner,
+            controller: registry.make_controller(&spec.controller, &cx)?,
+            inhibitor: registry.make_bridge(&spec.bridge)?,
+            launch: registry.launch(&spec.launch)?,
+        })
+    };
+    Ok([mk(0)?, mk(1)?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::registry::AgentSpec;
+    use crl_inhibitor::Inhibitor;
+    use crl_reactive::Controller;
+    use crl_sim::Launch;
+
+    fn experiment(model: &str) -> Experiment {
+        let text = format!(
+            "[[condition]]\nname = \"c\"\nmodel = \"{model}\"\npayoff = {{ high = 4, low = 1 }}\nrounds = 3\ndyads = 1\n"
+        );
+        Experiment::from_str_at(&text, std::path::Path::new("t.toml"), &[]).unwrap()
+    }
+
+    fn agents(model: &str, registry: &Registry) -> Result<[Agent; 2], ComposeError> {
+        let exp = experiment(model);
+        build_agents(&exp, &exp.conditions[0], registry)
+    }
+
+    #[test]
+    fn the_models_are_their_registered_parts() {
+        let reg = Registry::builtin();
+        let go_high = crl_adaptive::Action::GoHigh;
+        for (model, braitenberg, learner, launch) in [
+            ("crl", true, "actor-critic", Launch::FromStart),
+            ("td-learning", false, "actor-critic", Launch::AimAtChoice),
+            ("reactive-only", true, "none", Launch::FromStart),
+            ("adaptive-only", false, "actor-critic", Launch::AimAtChoice),
+        ] {
+            for a in agents(model, &reg).unwrap() {
+                assert_eq!(
+                    matches!(a.controller, Controller::Braitenberg(_)),
+                    braitenberg,
+                    "{model}"
+                );
+                assert_eq!(a.learner.name(), learner, "{model}");
+                assert_eq!(a.launch, launch, "{model}");
+                // The paper's bridge: go-high inhibits low seeking.
+                assert!(a.inhibitor.inhibition(go_high).seek_low, "{model}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_is_a_value_in_the_registry() {
+        // Re-registering `crl` without a bridge: the same model name, other parts.
+        let mut reg = Registry::builtin();
+        reg.register_model(
+            "crl",
+            AgentSpec {
+                controller: "braitenberg".into(),
+                learner: LearnerChoice::Configured,
+                bridge: "none".into(),
+                launch: "from-start".into(),
+            },
+        );
+        for a in agents("crl", &reg).unwrap() {
+            assert_eq!(
+                a.inhibitor.inhibition(crl_adaptive::Action::GoHigh),
+                ().inhibition(crl_adaptive::Action::GoHigh)
+            );
+        }
+        reg.register_model(
+            "crl",
+            AgentSpec {
+                controller: "wobbly".into(),
+                learner: LearnerChoice::Configured,
+                bridge: "paper".into(),
+                launch: "from-start".into(),
+            },
+        );
+        let e = agents("crl", &reg).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "unknown controller `wobbly`; registered: braitenberg, forward-only"
+        );
+    }
+}

@@ -1,0 +1,506 @@
+//! The one step loop: dyads stepped side by side, one per lane, generic over the lane width
+//! `W`. [`LANES`] lanes (one per SIMD lane) for the dyads of a chunk whose agents share their
+//! controllers (every dyad of a condition), one lane for a dyad watched by a [`StepObserver`]
+//! ([`simulate_dyad`]), a single play ([`crate::play_round`]), a dyad whose controllers are
+//! custom, and builds without wide SIMD registers. Every drive, contact and walls option is
+//! stepped here (the contact with walls and the impulse lane by lane, `resolve_lanes`).
+//!
+//! Each lane holds one dyad with its own random streams; when a lane's play ends, that dyad's
+//! round is judged, learnt from and recorded by the between-play code of [`crate::dyad`], its
+//! next play starts in the same lane, and a finished dyad makes room for the next one waiting.
+//! The body and reactive layers' lane functions compute, lane by lane, the same floating-point
+//! operations as their one-body versions, so a dyad's record does not depend on the lane width,
+//! its lane, batch or thread; tests check this over whole conditions.
+//!
+//! On x86-64 the loop is compiled three times, for the baseline instruction set, AVX2 and
+//! AVX-512F ([`Isa`]), and the widest the processor has is chosen at run time: the same
+//! operations, so the same bits, on wider registers. The per-step loop does not allocate.
+
+use crl_body::lanes::{
+    PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
+    drive_lanes, resolve_lanes, sense_lanes,
+};
+use crl_body::{Drive, Reads, Velocity, noise_terms};
+use crl_game::{Resolution, judge};
+use crl_reactive::ReactiveController;
+use crl_reactive::lanes::InhibitionLanes;
+
+use crate::agent::{Agent, StepObserver};
+use crate::dyad::{DyadRecord, DyadRun, Play};
+use crate::seed::SimRng;
+use crate::world::World;
+
+#[cfg(doc)]
+use crate::dyad::simulate_dyad;
+
+/// Dyads stepped side by side.
+pub const LANES: usize = 8;
+
+/// A build of the lane loop: the same operations in the same order, on wider registers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// The target's baseline instruction set (SSE2 on x86-64).
+    Baseline,
+    /// AVX2: four lanes per register.
+    Avx2,
+    /// AVX-512F: eight lanes per register.
+    Avx512,
+}
+
+impl Isa {
+    /// Every build, baseline first.
+    pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
+
+    /// Whether this processor can run the build.
+    pub fn available(self) -> bool {
+        match self {
+            Isa::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest build this processor can run.
+    pub fn best() -> Isa {
+        *Isa::ALL
+            .iter()
+            .rev()
+            .find(|i| i.available())
+            .unwrap_or(&Isa::Baseline)
+    }
+
+    /// Its name, as the benchmark prints it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::Avx2 => "avx2",
+            Isa::Avx512 => "avx512f",
+        }
+    }
+}
+
+/// Simulate the dyads `(index, seed)` with fresh agents from `make(index)`, side by side where
+/// their controllers allow it: the records, in the order given, each equal to what
+/// [`simulate_dyad`] gives for it with the no-op observer. Runs the widest build the processor
+/// has ([`Isa::best`]); where that is the baseline (two lanes per register on x86-64, measured
+/// slower than one dyad at a time in `docs/performance.md`), runs the loop one lane wide.
+pub fn simulate_dyads(
+    world: &World,
+    dyads: &[(u32, u64)],
+    rounds: u32,
+    make: &mut dyn FnMut(u32) -> [Agent; 2],
+) -> Vec<DyadRecord> {
+    match Isa::best() {
+        Isa::Baseline => Batch::<1, ()>::new(world, dyads, rounds, make, [()]).run(),
+        isa => simulate_dyads_on(isa, world, dyads, rounds, make),
+    }
+}
+
+/// [`simulate_dyads`] [`LANES`] wide in the build `isa`, or in the baseline build where the
+/// processor lacks it: the same records whichever runs (the tests run every build the
+/// processor has).
+pub fn simulate_dyads_on(
+    isa: Isa,
+    world: &World,
+    dyads: &[(u32, u64)],
+    rounds: u32,
+    make: &mut dyn FnMut(u32) -> [Agent; 2],
+) -> Vec<DyadRecord> {
+    #[cfg(target_arch = "x86_64")]
+    if isa != Isa::Baseline && isa.available() {
+        #[allow(unsafe_code)]
+        // SAFETY: the only requirement of calling a `target_feature` function is that the
+        // processor has the features it enables, which `available` has just checked.
+        return unsafe {
+            match isa {
+                Isa::Avx512 => run_avx512(world, dyads, rounds, make),
+                _ => run_avx2(world, dyads, rounds, make),
+            }
+        };
+    }
+    let _ = isa;
+    Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
+}
+
+/// One dyad in a single lane, watched by `obs` ([`simulate_dyad`]).
+pub(crate) fn simulate_alone<O: StepObserver>(
+    world: &World,
+    agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    seed: u64,
+    obs: &mut O,
+) -> DyadRecord {
+    let mut agents = Some(agents);
+    let mut make = |_: u32| agents.take().expect("one dyad, made once");
+    let mut out = Batch::<1, &mut O>::new(world, &[(dyad, seed)], rounds, &mut make, [obs]).run();
+    out.pop().expect("one dyad, one record")
+}
+
+/// One play already launched (its start seen by `obs`), stepped to its end in a single lane
+/// with the sensor noise of `noise` ([`crate::play_round`]).
+pub(crate) fn play_alone<O: StepObserver>(
+    world: &World,
+    agents: &[Agent; 2],
+    play: &Play,
+    noise: &mut SimRng,
+    obs: &mut O,
+) -> (Resolution, u32) {
+    let mut s = Steps::<1>::default();
+    s.launch(0, play);
+    for step in 1..=world.max_steps {
+        s.draw_noise(0, noise, world);
+        s.step(world, agents);
+        obs.step(step, &s.poses_of(0));
+        if let Some(end) = s.judge(0, step, play, world) {
+            return end;
+        }
+    }
+    (s.timed_out(0, world), world.max_steps)
+}
+
+/// A build of the lane loop for a target feature: the one-line body of each, which the
+/// `target_feature` attribute compiles for wider registers.
+macro_rules! lane_build {
+    ($(#[$doc:meta])* $name:ident, $feature:literal) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        fn $name(
+            world: &World,
+            dyads: &[(u32, u64)],
+            rounds: u32,
+            make: &mut dyn FnMut(u32) -> [Agent; 2],
+        ) -> Vec<DyadRecord> {
+            Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
+        }
+    };
+}
+
+lane_build!(
+    /// The lane loop compiled for AVX2. No FMA: every product and sum is rounded as in the
+    /// baseline build.
+    run_avx2,
+    "avx2"
+);
+lane_build!(
+    /// The lane loop compiled for AVX-512F (Rust never contracts a product and a sum into an
+    /// FMA, so the rounding is the baseline build's).
+    run_avx512,
+    "avx512f"
+);
+
+/// The bodies of `W` lanes, structure of arrays, and one step of all of them.
+struct Steps<const W: usize> {
+    poses: [PoseLanes<W>; 2],
+    /// The damped drive's velocities (unused by the settled drive).
+    vel: [VelocityLanes<W>; 2],
+    high: PointLanes<W>,
+    low: PointLanes<W>,
+    inhibition: [InhibitionLanes<W>; 2],
+    /// The pairs each player of each lane reads this play.
+    reads: [[Reads; W]; 2],
+    noise: [PerceptLanes<W>; 2],
+    percepts: [PerceptLanes<W>; 2],
+    wheels: [WheelLanes<W>; 2],
+}
+
+impl<const W: usize> Default for Steps<W> {
+    fn default() -> Self {
+        Self {
+            poses: Default::default(),
+            vel: Default::default(),
+            high: Default::default(),
+            low: Default::default(),
+            inhibition: Default::default(),
+            reads: [[Reads::NONE; W]; 2],
+            noise: Default::default(),
+            percepts: Default::default(),
+            wheels: Default::default(),
+        }
+    }
+}
+
+impl<const W: usize> Steps<W> {
+    /// Set lane `l` for the start of `play`.
+    #[inline(always)]
+    fn launch(&mut self, l: usize, play: &Play) {
+        for i in 0..2 {
+            self.poses[i].set(l, play.poses[i]);
+            // At rest at every launch (ref-2017's `restart` stops both bodies before a round).
+            self.vel[i].set(l, Velocity::default());
+            self.inhibition[i].set(l, play.inhibition[i]);
+            self.reads[i][l] = play.reads[i];
+        }
+        self.high.set(l, play.layout.high);
+        self.low.set(l, play.layout.low);
+    }
+
+    /// This step's sensor noise of lane `l` from its dyad's stream: player 1's draws, then
+    /// player 2's, only for the pairs each reads.
+    #[inline(always)]
+    fn draw_noise(&mut self, l: usize, rng: &mut SimRng, world: &World) {
+        for (i, n) in self.noise.iter_mut().enumerate() {
+            n.set(l, noise_terms(self.reads[i][l], &world.sensors, rng));
+        }
+    }
+
+    /// One step of every lane, with the controllers of `agents` (shared by every lane): both
+    /// bodies sense where both are at the start of the step, both controllers give wheel
+    /// commands, both bodies move, contacts are resolved.
+    #[inline(always)]
+    fn step(&mut self, world: &World, agents: &[Agent; 2]) {
+        for i in 0..2 {
+            // Only the pairs some lane reads are computed.
+            let compute = self.reads[i].iter().fold(Reads::NONE, |a, r| a.union(*r));
+            sense_lanes(
+                &self.poses[i],
+                [&self.high, &self.low, &self.poses[1 - i].position],
+                &world.sensors,
+                compute,
+                &self.noise[i],
+                &mut self.percepts[i],
+            );
+        }
+        for (i, agent) in agents.iter().enumerate() {
+            agent.controller.wheels_lanes(
+                &self.percepts[i],
+                &self.inhibition[i],
+                &mut self.wheels[i],
+            );
+        }
+        match &world.physics.drive {
+            Drive::Settled(_) => {
+                for (poses, cmd) in self.poses.iter_mut().zip(&self.wheels) {
+                    drive_lanes(poses, cmd, &world.drive, world.dt);
+                }
+            }
+            Drive::Damped(body) => {
+                for ((poses, vel), cmd) in
+                    self.poses.iter_mut().zip(&mut self.vel).zip(&self.wheels)
+                {
+                    damped_lanes(poses, vel, cmd, body, world.dt);
+                }
+            }
+        }
+        let [a, b] = &mut self.poses;
+        if world.physics.open_push_apart() {
+            contact_lanes(&mut a.position, &mut b.position, world.contact_distance);
+        } else {
+            resolve_lanes(
+                &mut a.position,
+                &mut b.position,
+                &mut self.vel,
+                &world.physics,
+            );
+        }
+    }
+
+    /// Both poses of lane `l`.
+    #[inline(always)]
+    fn poses_of(&self, l: usize) -> [crl_body::Pose; 2] {
+        [self.poses[0].get(l), self.poses[1].get(l)]
+    }
+
+    /// Both positions of lane `l`.
+    #[inline(always)]
+    fn positions(&self, l: usize) -> [glam::DVec2; 2] {
+        [self.poses[0].position.get(l), self.poses[1].position.get(l)]
+    }
+
+    /// Whether either body of lane `l` is within reach of a spot (only then can a play end
+    /// before its time runs out).
+    #[inline(always)]
+    fn near(&self, l: usize, world: &World) -> bool {
+        let [a, b] = self.positions(l);
+        world.arena.within_reach(a) | world.arena.within_reach(b)
+    }
+
+    /// The end of lane `l`'s play after its step `step`, if the rules end it: the resolution and
+    /// the steps taken.
+    #[inline(always)]
+    fn judge(&self, l: usize, step: u32, play: &Play, world: &World) -> Option<(Resolution, u32)> {
+        if !self.near(l, world) {
+            return None;
+        }
+        judge(
+            self.positions(l),
+            &play.layout,
+            &world.arena,
+            &world.payoffs,
+        )
+        .map(|r| (r, step))
+    }
+
+    /// Lane `l`'s play ended by its time running out, where the bodies stand.
+    #[inline(always)]
+    fn timed_out(&self, l: usize, world: &World) -> Resolution {
+        Resolution::timed_out(self.positions(l), &world.arena, world.sensors.range)
+    }
+}
+
+/// A dyad in a lane.
+struct Lane<'w> {
+    run: DyadRun<'w>,
+    play: Play,
+    step: u32,
+    /// Where its record goes in the output.
+    slot: usize,
+}
+
+/// The dyads of a batch: `W` lanes, each with its observer, and the dyads waiting.
+struct Batch<'w, 'm, const W: usize, O: StepObserver> {
+    world: &'w World,
+    dyads: &'w [(u32, u64)],
+    rounds: u32,
+    make: &'m mut dyn FnMut(u32) -> [Agent; 2],
+    next: usize,
+    out: Vec<Option<DyadRecord>>,
+    lanes: [Option<Lane<'w>>; W],
+    /// Lane `l`'s observer watches whichever dyad is in lane `l`.
+    obs: [O; W],
+    steps: Steps<W>,
+}
+
+impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
+    fn new(
+        world: &'w World,
+        dyads: &'w [(u32, u64)],
+        rounds: u32,
+        make: &'m mut dyn FnMut(u32) -> [Agent; 2],
+        obs: [O; W],
+    ) -> Self {
+        Self {
+            world,
+            dyads,
+            rounds,
+            make,
+            next: 0,
+            out: (0..dyads.len()).map(|_| None).collect(),
+            lanes: std::array::from_fn(|_| None),
+            obs,
+            steps: Steps::default(),
+        }
+    }
+
+    /// The agents of the first filled lane: every filled lane's controllers are theirs.
+    #[inline(always)]
+    fn lead(&self) -> Option<&[Agent; 2]> {
+        self.lanes.iter().flatten().next().map(|l| &l.run.agents)
+    }
+
+    /// Whether `agents` may join the filled lanes: one lane takes anyone; wider, the same
+    /// built-in controllers as the lanes already filled.
+    fn shares(&self, agents: &[Agent; 2]) -> bool {
+        W == 1
+            || match self.lead() {
+                None => true,
+                Some(lead) => {
+                    (0..2).all(|i| lead[i].controller.shares_lanes(&agents[i].controller))
+                }
+            }
+    }
+
+    /// Put the next waiting dyad that can go side by side into lane `l` (running the others
+    /// alone on the way), or leave the lane empty.
+    fn fill(&mut self, l: usize) {
+        while self.next < self.dyads.len() {
+            let slot = self.next;
+            self.next += 1;
+            let (dyad, seed) = self.dyads[slot];
+            let agents = (self.make)(dyad);
+            if !self.shares(&agents) {
+                self.out[slot] = Some(simulate_alone(
+                    self.world,
+                    agents,
+                    self.rounds,
+                    dyad,
+                    seed,
+                    &mut (),
+                ));
+                continue;
+            }
+            let run = DyadRun::new(self.world, agents, self.rounds, dyad, seed);
+            if let Some(lane) = self.start(l, run, slot) {
+                self.lanes[l] = Some(lane);
+                return;
+            }
+        }
+        self.lanes[l] = None;
+    }
+
+    /// Start `run`'s next play in lane `l`: the lane, or `None` when the dyad has no round left
+    /// (its record is then in the output). With no step allowed, a play times out at its
+    /// launch, as it stands.
+    fn start(&mut self, l: usize, mut run: DyadRun<'w>, slot: usize) -> Option<Lane<'w>> {
+        while !run.done() {
+            let play = run.start_play();
+            self.obs[l].round_start(&play.layout, play.actions, &play.poses);
+            self.steps.launch(l, &play);
+            if self.world.max_steps > 0 {
+                return Some(Lane {
+                    run,
+                    play,
+                    step: 0,
+                    slot,
+                });
+            }
+            let end = self.steps.timed_out(l, self.world);
+            run.end_play(&play, end, 0, &mut self.obs[l]);
+        }
+        self.out[slot] = Some(run.finish());
+        None
+    }
+
+    #[inline(always)]
+    fn run(mut self) -> Vec<DyadRecord> {
+        for l in 0..W {
+            self.fill(l);
+        }
+        let world = self.world;
+        while self.lanes.iter().any(Option::is_some) {
+            // Noise, lane by lane from each dyad's stream.
+            for (l, lane) in self.lanes.iter_mut().enumerate() {
+                if let Some(lane) = lane {
+                    self.steps.draw_noise(l, &mut lane.run.noise, world);
+                }
+            }
+            // The controllers every filled lane shares (a borrow of the lanes alone).
+            let lead = self.lanes.iter().flatten().next().map(|l| &l.run.agents);
+            self.steps.step(world, lead.expect("a lane is filled"));
+            for l in 0..W {
+                let Some(lane) = &mut self.lanes[l] else {
+                    continue;
+                };
+                lane.step += 1;
+                self.obs[l].step(lane.step, &self.steps.poses_of(l));
+                let end = match self.steps.judge(l, lane.step, &lane.play, world) {
+                    Some(end) => end,
+                    None if lane.step == world.max_steps => {
+                        (self.steps.timed_out(l, world), world.max_steps)
+                    }
+                    None => continue,
+                };
+                let Lane {
+                    mut run,
+                    play,
+                    slot,
+                    ..
+                } = self.lanes[l].take().expect("the lane is filled");
+                run.end_play(&play, end.0, end.1, &mut self.obs[l]);
+                match self.start(l, run, slot) {
+                    Some(lane) => self.lanes[l] = Some(lane),
+                    None => self.fill(l),
+                }
+            }
+        }
+        self.out
+            .into_iter()
+            .map(|r| r.expect("every dyad was simulated"))
+            .collect()
+    }
+}
