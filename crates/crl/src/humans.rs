@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crl_game::{Location, Mode};
+use crl_game::Location;
 use crl_metrics::Code;
 
 use crate::results::schema::DyadRow;
@@ -42,74 +42,7 @@ pub enum HumanDataError {
     Empty(PathBuf),
 }
 
-/// One of the four human conditions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct HumanCondition {
-    /// High (4-1) or low (2-1) stakes.
-    pub high_stakes: bool,
-    /// Ballistic or dynamic.
-    pub mode: Mode,
-}
-
-impl Ord for HumanCondition {
-    /// Summary order: high before low stakes, ballistic before dynamic.
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        let key = |c: &Self| (!c.high_stakes, c.mode == Mode::Dynamic);
-        key(self).cmp(&key(other))
-    }
-}
-
-impl PartialOrd for HumanCondition {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl HumanCondition {
-    /// The four conditions in summary order.
-    pub const ALL: [HumanCondition; 4] = [
-        HumanCondition {
-            high_stakes: true,
-            mode: Mode::Ballistic,
-        },
-        HumanCondition {
-            high_stakes: true,
-            mode: Mode::Dynamic,
-        },
-        HumanCondition {
-            high_stakes: false,
-            mode: Mode::Ballistic,
-        },
-        HumanCondition {
-            high_stakes: false,
-            mode: Mode::Dynamic,
-        },
-    ];
-    /// `human-high-dynamic` and so on.
-    pub fn name(self) -> String {
-        format!(
-            "human-{}-{}",
-            if self.high_stakes { "high" } else { "low" },
-            self.mode.as_str()
-        )
-    }
-    /// The folder in the raw data.
-    pub fn folder(self) -> String {
-        format!(
-            "{}_conflict_{}",
-            if self.high_stakes { "high" } else { "low" },
-            self.mode.as_str()
-        )
-    }
-    /// The high payoff (4 or 2); the low one is 1.
-    pub fn high_payoff(self) -> f64 {
-        if self.high_stakes { 4.0 } else { 2.0 }
-    }
-    /// Parse a name as written by [`HumanCondition::name`].
-    pub fn parse(name: &str) -> Option<HumanCondition> {
-        HumanCondition::ALL.into_iter().find(|c| c.name() == name)
-    }
-}
+pub use crate::config::HumanCondition;
 
 /// One human round.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

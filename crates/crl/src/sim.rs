@@ -4,7 +4,6 @@
 
 pub use crate::compose::{ComposeError, build_agents, world};
 pub use crl_sim::agent::{Agent, StepObserver, TrajectoryRecorder};
-pub use crl_sim::dyad::{
-    CONVERGENCE_WINDOW, DyadRecord, PolicySnapshot, RoundRecord, play_round, simulate_dyad,
-};
+pub use crl_sim::dyad::{CONVERGENCE_WINDOW, DyadRecord, PolicySnapshot, RoundRecord};
+pub use crl_sim::lanes::{play_round, simulate_dyad};
 pub use crl_sim::world::{Launch, World};

@@ -7,8 +7,6 @@
 //! delta with its interval, and the dyad-level comparisons of efficiency, fairness and
 //! stability are one family adjusted by Holm's method ([`HOLM_FAMILY`]).
 
-use std::path::Path;
-
 use crl_game::Mode;
 use crl_metrics::stats::{
     CI_LEVEL, CliffsDelta, TestKind, cliffs_delta, holm, kruskal_wallis, mann_whitney,
@@ -514,13 +512,6 @@ impl Summary {
             );
         }
         s
-    }
-
-    /// Write `summary.json` (atomically: a temporary file renamed into place).
-    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        let mut text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        text.push('\n');
-        crate::results::write_all(&dir.join("summary.json"), text.as_bytes())
     }
 
     /// A readable table of the conditions.

@@ -2,7 +2,7 @@
 //! draws, the choices, replays, learning, the records) and the records.
 //!
 //! The plays are stepped by the one step loop of [`crate::lanes`], one dyad to a lane: a single
-//! lane for one dyad ([`simulate_dyad`], with its [`StepObserver`]), many side by side
+//! lane for one dyad ([`crate::simulate_dyad`], with its [`StepObserver`]), many side by side
 //! otherwise; everything between two plays is this module's `DyadRun`, whichever way.
 
 use crl_adaptive::{Action, Learner, PartnerMove, RoundContext, State, Transition};
@@ -14,22 +14,6 @@ use rand::Rng;
 use crate::agent::{Agent, StepObserver};
 use crate::seed::{self, SimRng, Stream};
 use crate::world::{Launch, World};
-
-/// Play one round to its end: the resolution and the number of steps taken. The play is
-/// stepped by the one step loop ([`crate::lanes`]) in a single lane.
-pub fn play_round<O: StepObserver>(
-    world: &World,
-    agents: &[Agent; 2],
-    layout: &Layout,
-    actions: [Action; 2],
-    game_rng: &mut SimRng,
-    noise_rng: &mut SimRng,
-    obs: &mut O,
-) -> (Resolution, u32) {
-    let play = Play::new(world, agents, *layout, actions, game_rng);
-    obs.round_start(layout, actions, &play.poses);
-    crate::lanes::play_alone(world, agents, &play, noise_rng, obs)
-}
 
 /// One play of a round, set up: the spots, the actions, the launch poses and what the layers
 /// above make of the actions.
@@ -160,22 +144,9 @@ fn own_state(r: &Resolution, player: usize) -> State {
     }
 }
 
-/// Play a dyad's rounds with fresh agents, watched by `obs`: the one step loop
-/// ([`crate::lanes`]) with a single lane.
-pub fn simulate_dyad<O: StepObserver>(
-    world: &World,
-    agents: [Agent; 2],
-    rounds: u32,
-    dyad: u32,
-    dyad_seed: u64,
-    obs: &mut O,
-) -> DyadRecord {
-    crate::lanes::simulate_alone(world, agents, rounds, dyad, dyad_seed, obs)
-}
-
 /// One dyad on its way through its rounds: everything between the plays (the spot draws, the
 /// choices, replays, learning, the records). The plays themselves are stepped by the caller,
-/// one dyad at a time ([`simulate_dyad`]) or many side by side (`crate::lanes`).
+/// one dyad at a time ([`crate::simulate_dyad`]) or many side by side (`crate::lanes`).
 pub(crate) struct DyadRun<'w> {
     world: &'w World,
     pub(crate) agents: [Agent; 2],
@@ -357,6 +328,7 @@ fn convergence(history: &[[[[f64; 3]; 3]; 2]]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::simulate_dyad;
     use crl_adaptive::NoLearner;
     use crl_inhibitor::PaperBridge;
     use crl_reactive::ForwardOnly;

@@ -16,12 +16,13 @@
 //! AVX-512F ([`Isa`]), and the widest the processor has is chosen at run time: the same
 //! operations, so the same bits, on wider registers. The per-step loop does not allocate.
 
+use crl_adaptive::Action;
 use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
     drive_lanes, resolve_lanes, sense_lanes,
 };
 use crl_body::{Drive, Reads, Velocity, noise_terms};
-use crl_game::{Resolution, judge};
+use crl_game::{Layout, Resolution, judge};
 use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
 
@@ -29,9 +30,6 @@ use crate::agent::{Agent, StepObserver};
 use crate::dyad::{DyadRecord, DyadRun, Play};
 use crate::seed::SimRng;
 use crate::world::World;
-
-#[cfg(doc)]
-use crate::dyad::simulate_dyad;
 
 /// Dyads stepped side by side.
 pub const LANES: usize = 8;
@@ -503,4 +501,33 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
             .map(|r| r.expect("every dyad was simulated"))
             .collect()
     }
+}
+
+/// Play one round to its end: the resolution and the number of steps taken. The play is
+/// stepped by the one step loop (this module) in a single lane.
+pub fn play_round<O: StepObserver>(
+    world: &World,
+    agents: &[Agent; 2],
+    layout: &Layout,
+    actions: [Action; 2],
+    game_rng: &mut SimRng,
+    noise_rng: &mut SimRng,
+    obs: &mut O,
+) -> (Resolution, u32) {
+    let play = Play::new(world, agents, *layout, actions, game_rng);
+    obs.round_start(layout, actions, &play.poses);
+    play_alone(world, agents, &play, noise_rng, obs)
+}
+
+/// Play a dyad's rounds with fresh agents, watched by `obs`: the one step loop
+/// (this module) with a single lane.
+pub fn simulate_dyad<O: StepObserver>(
+    world: &World,
+    agents: [Agent; 2],
+    rounds: u32,
+    dyad: u32,
+    dyad_seed: u64,
+    obs: &mut O,
+) -> DyadRecord {
+    simulate_alone(world, agents, rounds, dyad, dyad_seed, obs)
 }

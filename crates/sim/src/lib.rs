@@ -19,8 +19,7 @@ pub mod seed;
 pub mod world;
 
 pub use agent::{Agent, StepObserver, TrajectoryRecorder};
-pub use dyad::{
-    CONVERGENCE_WINDOW, DyadRecord, PolicySnapshot, RoundRecord, play_round, simulate_dyad,
-};
+pub use dyad::{CONVERGENCE_WINDOW, DyadRecord, PolicySnapshot, RoundRecord};
+pub use lanes::{play_round, simulate_dyad};
 pub use seed::SimRng;
 pub use world::{Launch, World};

@@ -37,10 +37,7 @@ pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(tmp, path)
 }
 
-/// Bytes as lowercase hex.
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
+pub(crate) use super::digest::hex;
 
 /// SHA-256 of a file, hex.
 pub fn file_hash(path: &Path) -> Result<String, ResultsError> {

@@ -16,6 +16,7 @@
 use std::path::{Path, PathBuf};
 
 pub mod checkpoint;
+pub(crate) mod digest;
 pub mod files;
 pub mod manifest;
 pub mod merge;
