@@ -167,7 +167,8 @@ pub struct CheckArgs {
 /// The flags every study takes (`crl paper`, `cargo xtask paper`, ...).
 #[derive(Args, Debug, Clone)]
 pub struct StudyArgs {
-    /// Results folder (default: target/studies/<task>).
+    /// Results folder (default: target/studies/<task>; a `--set` grid sweep:
+    /// target/studies/sweep-grid).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Folder of the experiment files (default: experiments/ of the repository for `cargo xtask`,

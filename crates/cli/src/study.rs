@@ -17,7 +17,8 @@ use crate::{CliError, say};
 #[derive(Clone, Debug)]
 pub struct StudyEnv {
     /// The folder that relative study paths start from: `experiments/` (unless `--experiments`),
-    /// `target/studies/<task>` (unless `--out`), a relative `--spec`.
+    /// `target/studies/<task>` (`sweep-grid` for a grid sweep; unless `--out`), a relative
+    /// `--spec`.
     pub root: PathBuf,
     /// The binary the SLURM tasks of `paper`, `ablate`, `sweep` and `conventions` run as
     /// `BINARY run ...` and `BINARY merge ...` (an absolute path on the shared filesystem).
@@ -124,7 +125,9 @@ pub fn sweep(c: &StudyArgs, env: &StudyEnv, registry: &Registry) -> Result<(), C
         return slurm("sweep", "sweep.toml", c, env, &[]);
     }
     let grid = c.set.iter().any(|s| s.contains(','));
-    let o = options("sweep", c, env, grid);
+    // A grid has its own default folder, so it never lands on (or, with --force, replaces) the
+    // payoff sweep's results.
+    let o = options(if grid { "sweep-grid" } else { "sweep" }, c, env, grid);
     let g: Vec<String> = if grid { c.set.clone() } else { Vec::new() };
     let s = crl_studies::sweep(&env.experiments(c), &o, &g, registry)?;
     done(
