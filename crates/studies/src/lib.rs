@@ -55,6 +55,21 @@ pub enum StudyError {
     /// A trajectory file.
     #[error(transparent)]
     Trajectory(#[from] crl::results::TrajectoryError),
+    /// A design factor's range end or listed value that an experiment refuses, located in the
+    /// design file by the factor's position and key (the cause names the bound).
+    #[error("{file}: factor {index} (`{key}`) at {value}: {source}")]
+    Factor {
+        /// The design file.
+        file: PathBuf,
+        /// The factor's position in the file, 1-based.
+        index: usize,
+        /// Its `--set` key.
+        key: String,
+        /// The range end or value refused.
+        value: String,
+        /// Why the experiment refused it.
+        source: Box<StudyError>,
+    },
     /// Anything else, with its message.
     #[error("{0}")]
     Other(String),

@@ -15,6 +15,7 @@
 //! design_seed = 1          # draws of the design and of the bootstrap
 //! bootstrap = 1000         # sobol: bootstrap resamples
 //! sample_file = "s.txt"    # file: one column per factor (SALib's form, or CSV with a header)
+//! set = ["rounds.max_replays=3"]  # settings of every point (before --set and the factors)
 //!
 //! [[factor]]
 //! key = "reactive.avoid.k"  # any --set key
@@ -47,6 +48,11 @@
 //! then `design.csv`, `replicates.csv`, `indices.csv`, `figures/*.svg`, and `sensitivity.json`
 //! (the cost, written last: a folder with it is a finished study). The same command after an
 //! interruption (even kill -9) carries on where it stopped.
+//!
+//! Before any work, every factor's range ends and listed values are loaded into every
+//! experiment on their own ([`check_factor_ends`]), so a range that leaves a bound of
+//! `crl::config` fails at once, named by the design file, the factor and the end
+//! ([`StudyError::Factor`]).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -160,6 +166,10 @@ struct StudySection {
     bootstrap: Option<usize>,
     #[serde(default)]
     sample_file: Option<String>,
+    /// `KEY=VALUE` settings of every point, declared with the design (e.g. a cap on a cost),
+    /// applied before the command line's `--set` and the point's factors.
+    #[serde(default)]
+    set: Vec<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -294,6 +304,9 @@ pub struct StudyReport {
 struct Plan {
     version: u32,
     method: String,
+    /// The design file's `[study] set`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    set: Vec<String>,
     design_seed: u64,
     bootstrap: usize,
     seeds: Vec<u64>,
@@ -363,6 +376,40 @@ pub(crate) fn factors_of(spec: &[FactorSpec], file: &Path) -> Result<Vec<Factor>
             Ok(factor)
         })
         .collect()
+}
+
+/// Check every factor's range ends and listed values against every experiment's bounds, each
+/// on its own (with `opts`' settings), before any work: a value that a point could take and an
+/// experiment refuses fails now, as a [`StudyError::Factor`] naming the design file, the
+/// factor's position and key, and the value; its cause names the bound. A range's interior
+/// needs no check: a bound of `crl::config` is an interval, and a range's points lie between
+/// its ends.
+pub fn check_factor_ends(
+    file: &Path,
+    factors: &[Factor],
+    experiments: &[PathBuf],
+    opts: &StudyOptions,
+) -> Result<(), StudyError> {
+    for (i, f) in factors.iter().enumerate() {
+        let values: Vec<String> = match &f.scale {
+            Scale::Linear { lo, hi } | Scale::Log { lo, hi } => {
+                vec![format!("{lo}"), format!("{hi}")]
+            }
+            Scale::Discrete(v) => v.clone(),
+        };
+        for v in values {
+            for path in experiments {
+                load(path, opts, &[format!("{}={v}", f.name)]).map_err(|e| StudyError::Factor {
+                    file: file.to_owned(),
+                    index: i + 1,
+                    key: f.name.clone(),
+                    value: v.clone(),
+                    source: Box::new(e),
+                })?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One experiment file of the study, with its model conditions.
@@ -533,6 +580,22 @@ pub fn sensitivity(
     })?;
     let base = file.parent().unwrap_or(Path::new("."));
     let st = &spec.study;
+    // The design file's settings come first, so the command line's `--set` can override them;
+    // a setting of a factor's key would be overridden at every point, so it is refused.
+    let opts = &{
+        let mut o = opts.clone();
+        o.set = st.set.iter().chain(&opts.set).cloned().collect();
+        o
+    };
+    for s in &st.set {
+        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        if spec.factor.iter().any(|f| f.key == key) {
+            return Err(StudyError::Other(format!(
+                "{}: [study] set `{s}`: `{key}` is a factor of the design; a setting of every point would be overridden by the factor",
+                file.display()
+            )));
+        }
+    }
     let method = args
         .method
         .clone()
@@ -651,6 +714,8 @@ pub fn sensitivity(
         }
     }
     let calcs = derived_calcs(&spec.derived, &outputs, &ratio, file)?;
+    let files: Vec<PathBuf> = exps.iter().map(|e| e.file.clone()).collect();
+    check_factor_ends(file, &factors, &files, opts)?;
     outputs.extend(spec.derived.iter().map(|d| d.name.clone()));
 
     // Every point's configuration is checked before any work: a bad key or value fails now.
@@ -670,6 +735,7 @@ pub fn sensitivity(
     let plan = Plan {
         version: 1,
         method: method.clone(),
+        set: st.set.clone(),
         design_seed,
         bootstrap,
         seeds: seeds.clone(),

@@ -257,7 +257,46 @@ fn bad_design_files_fail_before_any_run() {
         "key",
         "[[factor]]\nkey = \"reactive.avoid.kk\"\nrange = [1.0, 2.0]\n",
         "",
-        "design point 1",
+        "factor 1 (`reactive.avoid.kk`) at 1: --set reactive.avoid.kk=1",
+    );
+    // A range end beyond a bound of the model, as the learning rate's [0, 1]: named by the file,
+    // the factor and the end, with the bound, before any run (and before plan.json).
+    let (_, args, o) = setup(
+        "bound",
+        &format!(
+            "{TWO}\n[[factor]]\nkey = \"adaptive.actor-critic.delta\"\nrange = [0.1125, 1.8]\nscale = \"log\"\n"
+        ),
+        "",
+    );
+    let e = sensitivity(&args, &o, &reg).unwrap_err();
+    assert!(
+        matches!(&e, crl_studies::StudyError::Factor { index: 3, key, value, .. }
+            if key == "adaptive.actor-critic.delta" && value == "1.8"),
+        "{e}"
+    );
+    let e = e.to_string();
+    assert!(
+        e.starts_with(&format!(
+            "{}: factor 3 (`adaptive.actor-critic.delta`) at 1.8: ",
+            args.spec.display()
+        )),
+        "{e}"
+    );
+    assert!(e.contains("a number in [0, 1]"), "{e}");
+    assert!(!o.out.exists(), "bound: wrote {}", o.out.display());
+    // A listed value is checked as the ends are.
+    check(
+        "value",
+        "[[factor]]\nkey = \"rounds.timeout_policy\"\nvalues = [\"tie\", \"again\"]\n",
+        "",
+        "factor 1 (`rounds.timeout_policy`) at again: ",
+    );
+    // A setting of every point may not name a factor (the factor would override it).
+    check(
+        "set-factor",
+        TWO,
+        "set = [\"rounds.timeout_policy=tie\"]\n",
+        "[study] set `rounds.timeout_policy=tie`: `rounds.timeout_policy` is a factor",
     );
     check(
         "both",
@@ -374,4 +413,25 @@ fn shards_then_the_plain_command_give_the_bytes_of_one_study() {
         crl_studies::sensitivity::parse_shard("2/3").unwrap(),
         (2, 3)
     );
+}
+
+#[test]
+fn the_design_files_settings_apply_to_every_point() {
+    // One step before a timeout: every round of every point times out and is a tie (after the
+    // replays of the `replay` points), so every efficiency is 0; without the setting it is not.
+    let reg = Registry::builtin();
+    let (_, args, o) = setup("set", TWO, "set = [\"rounds.timeout_s=0.002\"]\n");
+    sensitivity(&args, &o, &reg).unwrap();
+    let rows = csv(&o.out.join("design.csv"));
+    let col = rows[0]
+        .iter()
+        .position(|h| h == "ablation/high-crl/efficiency")
+        .unwrap();
+    assert_eq!(rows.len(), 1 + 6);
+    assert!(rows[1..].iter().all(|r| r[col] == "0"), "{rows:?}");
+    assert!(read(&o.out.join("plan.json")).contains("\"rounds.timeout_s=0.002\""));
+    let (_, args, o) = setup("unset", TWO, "");
+    sensitivity(&args, &o, &reg).unwrap();
+    let rows = csv(&o.out.join("design.csv"));
+    assert!(rows[1..].iter().any(|r| r[col] != "0"), "{rows:?}");
 }
