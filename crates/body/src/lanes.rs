@@ -15,8 +15,8 @@ use glam::DVec2;
 
 use crate::physics::{DampedBody, Velocity, damped_velocity, step_damped, turned};
 use crate::{
-    DriveParams, Percept, Pose, Reads, SensorPair, SensorParams, WheelCommand, in_range_reading,
-    separated, sin_cos_series, step_drive, turn_and_move,
+    DriveParams, MAX_KINDS, Percept, Pose, Reads, SensorPair, SensorParams, WheelCommand,
+    in_range_reading, separated, sin_cos_series, step_drive, turn_and_move,
 };
 
 /// `W` points, x and y in separate arrays.
@@ -112,33 +112,35 @@ impl<const W: usize> PairLanes<W> {
     }
 }
 
-/// `W` percepts: the six sensors of each lane.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// `W` percepts: the sensor pair of each emitter kind of each lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PerceptLanes<const W: usize> {
-    /// High-spot sensors.
-    pub high: PairLanes<W>,
-    /// Low-spot sensors.
-    pub low: PairLanes<W>,
-    /// Other-agent sensors.
-    pub agent: PairLanes<W>,
+    /// The pairs of each kind, indexed by kind.
+    pub pairs: [PairLanes<W>; MAX_KINDS],
+}
+
+impl<const W: usize> Default for PerceptLanes<W> {
+    fn default() -> Self {
+        Self {
+            pairs: [PairLanes::default(); MAX_KINDS],
+        }
+    }
 }
 
 impl<const W: usize> PerceptLanes<W> {
-    /// The six sensors of lane `l`.
+    /// The sensors of lane `l`.
     #[inline(always)]
     pub fn get(&self, l: usize) -> Percept {
         Percept {
-            high: self.high.get(l),
-            low: self.low.get(l),
-            agent: self.agent.get(l),
+            pairs: std::array::from_fn(|k| self.pairs[k].get(l)),
         }
     }
-    /// Set the six sensors of lane `l`.
+    /// Set the sensors of lane `l`.
     #[inline(always)]
     pub fn set(&mut self, l: usize, p: Percept) {
-        self.high.set(l, p.high);
-        self.low.set(l, p.low);
-        self.agent.set(l, p.agent);
+        for k in 0..MAX_KINDS {
+            self.pairs[k].set(l, p.pairs[k]);
+        }
     }
 }
 
@@ -146,36 +148,35 @@ impl<const W: usize> PerceptLanes<W> {
 pub type WheelLanes<const W: usize> = PairLanes<W>;
 
 /// The sensor pairs of every lane named in `compute` (the pairs any lane reads), each reading
-/// plus the lane's `noise` (drawn by the caller, lane by lane, with [`crate::noise_terms`]): for
-/// the pairs lane `l` reads, what [`crate::sense`] gives. A pair in `compute` that a lane does
-/// not read holds its noiseless reading (its noise term is 0) and is to be ignored; a pair not
-/// in `compute` is 0 in every lane, as [`crate::sense`] gives it.
+/// plus the lane's `noise` (drawn by the caller, lane by lane, with [`crate::noise_terms`]):
+/// for the pairs lane `l` reads, what [`crate::sense`] gives; `emitters[k]` holds where kind
+/// `k`'s emitter stands in each lane. A pair in `compute` that a lane does not read holds its
+/// noiseless reading (its noise term is 0) and is to be ignored; a pair not in `compute` is 0
+/// in every lane, as [`crate::sense`] gives it. `compute` names only declared kinds
+/// ([`Reads::within`] `p.kinds`), as for [`crate::noise_terms`].
 #[inline(always)]
 pub fn sense_lanes<const W: usize>(
     poses: &PoseLanes<W>,
-    [high, low, other]: [&PointLanes<W>; 3],
+    emitters: [&PointLanes<W>; MAX_KINDS],
     p: &SensorParams,
     compute: Reads,
     noise: &PerceptLanes<W>,
     out: &mut PerceptLanes<W>,
 ) {
+    debug_assert_eq!(
+        compute,
+        compute.within(p.kinds),
+        "an undeclared kind is read"
+    );
     let inv_range = p.range.recip();
-    let pair = |read: bool, e, alpha, n, o: &mut PairLanes<W>| {
-        if read {
-            pair_lanes(poses, e, alpha, p.range, inv_range, n, o);
+    for (k, (o, n)) in out.pairs.iter_mut().zip(&noise.pairs).enumerate() {
+        if compute.has(k) {
+            let alpha = p.pairs[k].angle;
+            pair_lanes(poses, emitters[k], alpha, p.range, inv_range, n, o);
         } else {
             *o = PairLanes::default();
         }
-    };
-    pair(compute.high, high, p.high_angle, &noise.high, &mut out.high);
-    pair(compute.low, low, p.low_angle, &noise.low, &mut out.low);
-    pair(
-        compute.agent,
-        other,
-        p.agent_angle,
-        &noise.agent,
-        &mut out.agent,
-    );
+    }
 }
 
 /// One sensor pair of every lane plus its noise (`pair_reading`, its range test a select).
@@ -389,51 +390,48 @@ mod tests {
     #[test]
     fn each_lane_senses_what_sense_does() {
         let mut rng = SimRng::seed_from_u64(5);
-        let params = SensorParams::default();
-        for _ in 0..200 {
-            let poses = random_poses(&mut rng);
-            let spots = [
-                random_poses(&mut rng).position,
-                random_poses(&mut rng).position,
-            ];
-            let other = random_poses(&mut rng).position;
-            // Each lane reads all pairs, or only two of them, or none.
-            let reads: [Reads; W] = std::array::from_fn(|l| Reads {
-                high: l % 4 != 1,
-                low: l % 4 != 2,
-                agent: l % 4 != 3,
-            });
-            let mut noise = PerceptLanes::<W>::default();
-            for (l, r) in reads.iter().enumerate() {
-                noise.set(
-                    l,
-                    noise_terms(*r, &params, &mut SimRng::seed_from_u64(l as u64)),
+        // The 2017 simulator's three kinds, and only two of them declared.
+        let d = SensorParams::default();
+        let two = SensorParams::new(d.range, &d.pairs[..2]);
+        for params in [d, two] {
+            for _ in 0..200 {
+                let poses = random_poses(&mut rng);
+                let emitters: [PointLanes<W>; MAX_KINDS] =
+                    std::array::from_fn(|_| random_poses(&mut rng).position);
+                // Each lane reads all pairs, or all but one of them, or none.
+                let reads: [Reads; W] = std::array::from_fn(|l| {
+                    (0..MAX_KINDS).fold(Reads::NONE, |r, k| r.with(k, l % 5 != k + 1))
+                });
+                let mut noise = PerceptLanes::<W>::default();
+                for (l, r) in reads.iter().enumerate() {
+                    noise.set(
+                        l,
+                        noise_terms(
+                            r.within(params.kinds),
+                            &params,
+                            &mut SimRng::seed_from_u64(l as u64),
+                        ),
+                    );
+                }
+                let mut out = PerceptLanes::<W>::default();
+                sense_lanes(
+                    &poses,
+                    std::array::from_fn(|k| &emitters[k]),
+                    &params,
+                    Reads::ALL.within(params.kinds),
+                    &noise,
+                    &mut out,
                 );
-            }
-            let mut out = PerceptLanes::<W>::default();
-            sense_lanes(
-                &poses,
-                [&spots[0], &spots[1], &other],
-                &params,
-                Reads::ALL,
-                &noise,
-                &mut out,
-            );
-            for (l, r) in reads.iter().enumerate() {
-                let mut a = SimRng::seed_from_u64(l as u64);
-                let emit = [spots[0].get(l), spots[1].get(l), other.get(l)];
-                let want = sense(&poses.get(l), emit, *r, &params, &mut a);
-                let got = [
-                    (r.high, out.high.left[l], want.high.left),
-                    (r.high, out.high.right[l], want.high.right),
-                    (r.low, out.low.left[l], want.low.left),
-                    (r.low, out.low.right[l], want.low.right),
-                    (r.agent, out.agent.left[l], want.agent.left),
-                    (r.agent, out.agent.right[l], want.agent.right),
-                ];
-                for (read, g, w) in got {
-                    if read {
-                        assert_eq!(g.to_bits(), w.to_bits(), "lane {l}");
+                for (l, r) in reads.iter().enumerate() {
+                    let mut a = SimRng::seed_from_u64(l as u64);
+                    let emit = std::array::from_fn(|k| emitters[k].get(l));
+                    let want = sense(&poses.get(l), &emit, *r, &params, &mut a);
+                    for k in 0..MAX_KINDS {
+                        if r.has(k) || k >= params.kinds {
+                            let (g, w) = (out.pairs[k].get(l), want[k]);
+                            assert_eq!(g.left.to_bits(), w.left.to_bits(), "lane {l}");
+                            assert_eq!(g.right.to_bits(), w.right.to_bits(), "lane {l}");
+                        }
                     }
                 }
             }

@@ -121,43 +121,103 @@ pub struct SensorPair {
     pub right: f64,
 }
 
-/// The six proximity sensors of the 2017 simulator (docs/model.md, section 2).
+/// The most emitter kinds a body senses: one sensor pair per kind. Fixed, so a percept is a
+/// plain array and the per-step loop allocates nothing; a game declares up to this many kinds
+/// (the Battle of the Exes, and the Battle of the Sexes in the same arena, declare three: the
+/// high spot, the low spot, the other agent). Three, not more: a fourth, never-read kind cost a
+/// tenth of a step in the lane loop (measured, `docs/performance.md`); a game with more kinds
+/// raises it (and the one written-out draw per kind in [`noise_terms`]).
+pub const MAX_KINDS: usize = 3;
+
+/// An emitter kind, by its index in the game's declaration (`0..MAX_KINDS`).
+pub type Kind = usize;
+
+/// What a body's sensors read: one left/right pair per emitter kind, indexed by kind. The kinds
+/// a game does not declare, and the pairs not read, are 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Percept {
-    /// High-spot sensors `s^H`.
-    pub high: SensorPair,
-    /// Low-spot sensors `s^L`.
-    pub low: SensorPair,
-    /// Other-agent sensors `s^A`.
-    pub agent: SensorPair,
+    /// The pair of each kind.
+    pub pairs: [SensorPair; MAX_KINDS],
 }
 
-/// Sensor geometry and noise. Angles in radians here; the experiment file gives degrees.
+impl Percept {
+    /// A percept from the pairs of the first kinds (the others 0).
+    pub fn of(pairs: &[SensorPair]) -> Self {
+        let mut p = Self::default();
+        p.pairs[..pairs.len()].copy_from_slice(pairs);
+        p
+    }
+}
+
+impl std::ops::Index<Kind> for Percept {
+    type Output = SensorPair;
+    #[inline(always)]
+    fn index(&self, k: Kind) -> &SensorPair {
+        &self.pairs[k]
+    }
+}
+
+impl std::ops::IndexMut<Kind> for Percept {
+    #[inline(always)]
+    fn index_mut(&mut self, k: Kind) -> &mut SensorPair {
+        &mut self.pairs[k]
+    }
+}
+
+/// The sensor pair of one emitter kind: its geometry and noise.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairParams {
+    /// Half-angle `alpha` of the pair, radians: the left sensor points at `+alpha` from the
+    /// heading, the right at `-alpha`.
+    pub angle: f64,
+    /// Standard deviation of the Gaussian noise on each sensor of the pair.
+    pub noise: f64,
+}
+
+/// Sensor geometry and noise, one pair per emitter kind the game declares. Angles in radians
+/// here; the experiment file gives degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorParams {
     /// Range `R`, arena units: activation falls linearly to 0 at this distance. Default 6.5 [ref-2017].
     pub range: f64,
-    /// Half-angle of the agent sensor pair, radians. Default 22.5 deg [ref-2017].
-    pub agent_angle: f64,
-    /// Half-angle of the high-spot sensor pair, radians. Default 22.5 deg [ref-2017].
-    pub high_angle: f64,
-    /// Half-angle of the low-spot sensor pair, radians. Default 67.5 deg [ref-2017].
-    pub low_angle: f64,
-    /// Standard deviation of the Gaussian noise on agent sensors. Default 0.05 [ref-2017].
-    pub agent_noise: f64,
-    /// Standard deviation of the Gaussian noise on spot sensors. Default 0.025 [ref-2017].
-    pub spot_noise: f64,
+    /// How many emitter kinds the game declares (at most [`MAX_KINDS`]): the pairs of the kinds
+    /// from this one on are never computed nor given noise, whatever a controller reads.
+    pub kinds: usize,
+    /// The pair of each kind, in the game's order. Default: the 2017 simulator's three pairs,
+    /// 22.5 deg with noise 0.025, 67.5 deg with noise 0.025, 22.5 deg with noise 0.05 (the
+    /// Battle of the Exes' high spot, low spot and other agent).
+    pub pairs: [PairParams; MAX_KINDS],
 }
 
 impl Default for SensorParams {
     fn default() -> Self {
+        let pair = |deg: f64, noise| PairParams {
+            angle: deg.to_radians(),
+            noise,
+        };
+        Self::new(
+            6.5,
+            &[pair(22.5, 0.025), pair(67.5, 0.025), pair(22.5, 0.05)],
+        )
+    }
+}
+
+impl SensorParams {
+    /// The sensors of a game declaring one kind per element of `pairs`, in that order.
+    ///
+    /// # Panics
+    /// With more than [`MAX_KINDS`] pairs (the configuration refuses more before this).
+    pub fn new(range: f64, pairs: &[PairParams]) -> Self {
+        assert!(
+            pairs.len() <= MAX_KINDS,
+            "at most {MAX_KINDS} emitter kinds"
+        );
+        let mut all = [PairParams::default(); MAX_KINDS];
+        all[..pairs.len()].copy_from_slice(pairs);
         Self {
-            range: 6.5,
-            agent_angle: 22.5f64.to_radians(),
-            high_angle: 22.5f64.to_radians(),
-            low_angle: 67.5f64.to_radians(),
-            agent_noise: 0.05,
-            spot_noise: 0.025,
+            range,
+            kinds: pairs.len(),
+            pairs: all,
         }
     }
 }
@@ -296,109 +356,102 @@ fn in_range_reading(h: DVec2, w: DVec2, d2: f64, alpha: f64, inv_range: f64) -> 
     }
 }
 
-/// Which of the three sensor pairs a controller reads this round. A pair that is not read is
-/// neither computed nor given noise: its reading in the [`Percept`] is 0.
+/// Which emitter kinds' sensor pairs a controller reads this round, one bit per kind. A pair
+/// that is not read is neither computed nor given noise: its reading in the [`Percept`] is 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Reads {
-    /// The high-spot pair `s^H`.
-    pub high: bool,
-    /// The low-spot pair `s^L`.
-    pub low: bool,
-    /// The other-agent pair `s^A`.
-    pub agent: bool,
-}
+pub struct Reads(u8);
 
 impl Reads {
-    /// All six sensors.
-    pub const ALL: Self = Self {
-        high: true,
-        low: true,
-        agent: true,
-    };
+    /// Every pair (of the kinds the game declares: the others are never read).
+    pub const ALL: Self = Self((1 << MAX_KINDS) - 1);
     /// No sensor (a controller that ignores its percept).
-    pub const NONE: Self = Self {
-        high: false,
-        low: false,
-        agent: false,
-    };
+    pub const NONE: Self = Self(0);
+
+    /// The pairs of `kinds`.
+    pub fn of(kinds: &[Kind]) -> Self {
+        kinds.iter().fold(Self::NONE, |r, &k| r.with(k, true))
+    }
+
+    /// These pairs, with kind `k`'s read or not as `read` says.
+    #[inline(always)]
+    pub const fn with(self, k: Kind, read: bool) -> Self {
+        let bit = 1 << k;
+        Self(if read { self.0 | bit } else { self.0 & !bit })
+    }
+
+    /// Whether kind `k`'s pair is read.
+    #[inline(always)]
+    pub const fn has(self, k: Kind) -> bool {
+        self.0 & (1 << k) != 0
+    }
 
     /// Whether any pair is read.
     pub fn any(self) -> bool {
-        self.high | self.low | self.agent
+        self.0 != 0
     }
 
     /// The pairs read by either.
     #[inline(always)]
     pub fn union(self, other: Self) -> Self {
-        Self {
-            high: self.high | other.high,
-            low: self.low | other.low,
-            agent: self.agent | other.agent,
-        }
+        Self(self.0 | other.0)
+    }
+
+    /// These pairs among the first `kinds` kinds (the kinds a game declares).
+    #[inline(always)]
+    pub fn within(self, kinds: usize) -> Self {
+        Self(self.0 & ((1u8 << kinds) - 1))
     }
 }
 
-/// Read the sensor pairs in `reads`, each sensor with fresh Gaussian noise drawn from `rng`.
+/// Read the sensor pairs in `reads`, each sensor with fresh Gaussian noise drawn from `rng`;
+/// `emitters[k]` is where kind `k`'s emitter stands (only the declared kinds' are looked at).
 ///
 /// Noise is added to every read sensor every step, also when the emitter is out of range, and
 /// the reading is not clipped at 0 (our choice, `docs/model.md`): the noise stays unbiased.
-/// Draw order is fixed (high l/r, low l/r, agent l/r, skipping the pairs not read) so a seed
-/// gives one trajectory. Pairs not read are 0 and take no draws.
+/// Draw order is fixed (kind by kind in the game's order, left then right, skipping the pairs
+/// not read) so a seed gives one trajectory. Pairs not read are 0 and take no draws.
 ///
 /// Always inlined: left to the compiler, whether the step loop inlines it (and the sampler in
 /// it) changed with unrelated edits, by a tenth of a step's instructions.
 #[inline(always)]
 pub fn sense<R: Rng + ?Sized>(
     pose: &Pose,
-    emitters: [DVec2; 3],
+    emitters: &[DVec2; MAX_KINDS],
     reads: Reads,
     p: &SensorParams,
     rng: &mut R,
 ) -> Percept {
+    let reads = reads.within(p.kinds);
     let inv_range = p.range.recip();
-    let zero = SensorPair::default();
-    let noiseless = Percept {
-        high: if reads.high {
-            pair_reading(pose, emitters[0], p.high_angle, p.range, inv_range)
-        } else {
-            zero
-        },
-        low: if reads.low {
-            pair_reading(pose, emitters[1], p.low_angle, p.range, inv_range)
-        } else {
-            zero
-        },
-        agent: if reads.agent {
-            pair_reading(pose, emitters[2], p.agent_angle, p.range, inv_range)
-        } else {
-            zero
-        },
-    };
-    add_noise(noiseless, reads, p, rng)
-}
-
-/// Fresh Gaussian noise on every read sensor, in the order high l/r, low l/r, agent l/r (an
-/// unread pair is 0 and its term 0, so it stays 0).
-#[inline(always)]
-fn add_noise<R: Rng + ?Sized>(x: Percept, reads: Reads, p: &SensorParams, rng: &mut R) -> Percept {
-    let n = noise_terms(reads, p, rng);
-    let add = |s: SensorPair, n: SensorPair| SensorPair {
-        left: s.left + n.left,
-        right: s.right + n.right,
-    };
-    Percept {
-        high: add(x.high, n.high),
-        low: add(x.low, n.low),
-        agent: add(x.agent, n.agent),
+    let mut noiseless = Percept::default();
+    for k in 0..MAX_KINDS {
+        if reads.has(k) {
+            noiseless[k] = pair_reading(pose, emitters[k], p.pairs[k].angle, p.range, inv_range);
+        }
     }
+    let n = noise_terms(reads, p, rng);
+    let mut out = Percept::default();
+    for k in 0..MAX_KINDS {
+        out[k] = SensorPair {
+            left: noiseless[k].left + n[k].left,
+            right: noiseless[k].right + n[k].right,
+        };
+    }
+    out
 }
 
-/// The noise [`sense`] adds to each read sensor, `sigma * n` with `n` standard normal, drawn in
-/// the order high l/r, low l/r, agent l/r; 0 for the pairs not read (which take no draws).
+/// The noise [`sense`] adds to each read sensor, `sigma * n` with `n` standard normal, drawn
+/// kind by kind in the game's order, left then right; 0 for the pairs not read (which take no
+/// draws). `reads` names only declared kinds (it is [`Reads::within`] `p.kinds`, as [`sense`]
+/// and the simulator give it): this is the per-step path, so it is not masked again here.
 #[inline(always)]
 pub fn noise_terms<R: Rng + ?Sized>(reads: Reads, p: &SensorParams, rng: &mut R) -> Percept {
-    let mut draw = |read: bool, sigma: f64| {
-        if read {
+    debug_assert_eq!(reads, reads.within(p.kinds), "an undeclared kind is read");
+    // Written out kind by kind (not a loop): each draw then has its kind's offsets as constants,
+    // as the three pairs had before the kinds were a list (a tenth of a step's instructions).
+    let mut draw = |k: Kind| {
+        if reads.has(k) {
+            let sigma = p.pairs[k].noise;
             let nl: f64 = rng.sample(StandardNormal);
             let nr: f64 = rng.sample(StandardNormal);
             SensorPair {
@@ -409,10 +462,9 @@ pub fn noise_terms<R: Rng + ?Sized>(reads: Reads, p: &SensorParams, rng: &mut R)
             SensorPair::default()
         }
     };
-    let high = draw(reads.high, p.spot_noise);
-    let low = draw(reads.low, p.spot_noise);
-    let agent = draw(reads.agent, p.agent_noise);
-    Percept { high, low, agent }
+    const _: () = assert!(MAX_KINDS == 3, "one draw per kind below");
+    let pairs = [draw(0), draw(1), draw(2)];
+    Percept { pairs }
 }
 
 /// Separate two discs whose centres are closer than `min_distance` (the sum of their radii).
@@ -532,9 +584,9 @@ mod tests {
         let n = 20_000;
         let (mut s1, mut s2) = (0.0, 0.0);
         for _ in 0..n {
-            let p = sense(&pose, [far; 3], Reads::ALL, &params, &mut rng);
-            s1 += p.agent.left;
-            s2 += p.agent.left * p.agent.left;
+            let p = sense(&pose, &[far; MAX_KINDS], Reads::ALL, &params, &mut rng);
+            s1 += p[2].left;
+            s2 += p[2].left * p[2].left;
         }
         let mean = s1 / n as f64;
         let sd = (s2 / n as f64 - mean * mean).sqrt();
@@ -543,8 +595,8 @@ mod tests {
         let mut a = SimRng::seed_from_u64(3);
         let mut b = SimRng::seed_from_u64(3);
         assert_eq!(
-            sense(&pose, [far; 3], Reads::ALL, &params, &mut a),
-            sense(&pose, [far; 3], Reads::ALL, &params, &mut b)
+            sense(&pose, &[far; MAX_KINDS], Reads::ALL, &params, &mut a),
+            sense(&pose, &[far; MAX_KINDS], Reads::ALL, &params, &mut b)
         );
     }
 
@@ -553,29 +605,58 @@ mod tests {
         let pose = Pose::new(DVec2::ZERO, 0.0);
         let near = DVec2::new(1.0, 0.5);
         let params = SensorParams::default();
-        let only_low = Reads {
-            high: false,
-            low: true,
-            agent: false,
-        };
+        let only_low = Reads::of(&[1]);
         let mut a = SimRng::seed_from_u64(11);
-        let p = sense(&pose, [near; 3], only_low, &params, &mut a);
-        assert_eq!(p.high, SensorPair::default());
-        assert_eq!(p.agent, SensorPair::default());
+        let p = sense(&pose, &[near; MAX_KINDS], only_low, &params, &mut a);
+        assert_eq!(p[0], SensorPair::default());
+        assert_eq!(p[2], SensorPair::default());
         // The low pair took exactly the first two draws of the stream.
         let mut b = SimRng::seed_from_u64(11);
         let nl: f64 = b.sample(StandardNormal);
         let nr: f64 = b.sample(StandardNormal);
-        let clean = sense_pair(&pose, near, params.low_angle, params.range);
-        assert_eq!(p.low.left, clean.left + params.spot_noise * nl);
-        assert_eq!(p.low.right, clean.right + params.spot_noise * nr);
+        let clean = sense_pair(&pose, near, params.pairs[1].angle, params.range);
+        assert_eq!(p[1].left, clean.left + params.pairs[1].noise * nl);
+        assert_eq!(p[1].right, clean.right + params.pairs[1].noise * nr);
         assert_eq!(a, b);
         let mut c = SimRng::seed_from_u64(11);
         assert_eq!(
-            sense(&pose, [near; 3], Reads::NONE, &params, &mut c),
+            sense(&pose, &[near; MAX_KINDS], Reads::NONE, &params, &mut c),
             Percept::default()
         );
         assert_eq!(c, SimRng::seed_from_u64(11));
+    }
+
+    #[test]
+    fn kinds_the_game_does_not_declare_are_never_read() {
+        let pose = Pose::new(DVec2::ZERO, 0.0);
+        let near = DVec2::new(1.0, 0.5);
+        // Two kinds declared: reading all draws four normals, the third pair stays 0.
+        let d = SensorParams::default();
+        let two = SensorParams::new(d.range, &d.pairs[..2]);
+        assert_eq!(two.kinds, 2);
+        let mut a = SimRng::seed_from_u64(4);
+        let p = sense(&pose, &[near; MAX_KINDS], Reads::ALL, &two, &mut a);
+        assert_eq!(p[2], SensorPair::default());
+        let mut b = SimRng::seed_from_u64(4);
+        for _ in 0..4 {
+            let _: f64 = b.sample(StandardNormal);
+        }
+        assert_eq!(a, b);
+        // Three declared: the third is read with its own angle and noise, drawn last.
+        let mut c = SimRng::seed_from_u64(4);
+        let q = sense(&pose, &[near; MAX_KINDS], Reads::ALL, &d, &mut c);
+        assert_eq!(&q.pairs[..2], &p.pairs[..2]);
+        let n = c.clone();
+        let mut e = SimRng::seed_from_u64(4);
+        for _ in 0..4 {
+            let _: f64 = e.sample(StandardNormal);
+        }
+        let nl: f64 = e.sample(StandardNormal);
+        let nr: f64 = e.sample(StandardNormal);
+        let clean = sense_pair(&pose, near, d.pairs[2].angle, d.range);
+        assert_eq!(q[2].left, clean.left + d.pairs[2].noise * nl);
+        assert_eq!(q[2].right, clean.right + d.pairs[2].noise * nr);
+        assert_eq!(n, e);
     }
 
     #[test]

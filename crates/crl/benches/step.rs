@@ -8,7 +8,7 @@ use crl::compose::{build_agents, world};
 use crl::config::ConditionSection;
 use crl::{Experiment, Registry};
 use crl_body::{
-    DriveParams, Pose, Reads, SensorParams, WheelCommand, fast_atan2, sense, step_drive,
+    DriveParams, MAX_KINDS, Pose, Reads, SensorParams, WheelCommand, fast_atan2, sense, step_drive,
 };
 use crl_game::{Arena, Layout, Location, Payoffs, judge};
 use crl_reactive::{Braitenberg, Inhibition, Preset, ReactiveController, fast_exp2};
@@ -41,7 +41,7 @@ fn high_dynamic() -> (Experiment, ConditionSection, World) {
 }
 
 /// A body between the spots, the other agent in range: every pair is in range.
-fn scene() -> (Pose, [DVec2; 3]) {
+fn scene() -> (Pose, [DVec2; MAX_KINDS]) {
     let arena = Arena::default();
     let pose = Pose::new(DVec2::new(-1.0, 2.0), -0.4);
     (pose, [arena.bottom, arena.top, DVec2::new(1.5, 2.5)])
@@ -51,14 +51,10 @@ fn scene() -> (Pose, [DVec2; 3]) {
 #[divan::bench(args = [3, 2])]
 fn sense_pairs(bencher: Bencher, pairs: usize) {
     let (pose, emitters) = scene();
-    let reads = Reads {
-        high: true,
-        low: pairs == 3,
-        agent: true,
-    };
+    let reads = Reads::of(&[0, 2]).with(1, pairs == 3);
     let p = SensorParams::default();
     let mut rng = SimRng::seed_from_u64(1);
-    bencher.bench_local(|| sense(black_box(&pose), black_box(emitters), reads, &p, &mut rng));
+    bencher.bench_local(|| sense(black_box(&pose), black_box(&emitters), reads, &p, &mut rng));
 }
 
 /// The two Gaussian draws of one sensor pair (rand_distr's ziggurat on Pcg64Mcg).
@@ -91,7 +87,7 @@ fn braitenberg_wheels(bencher: Bencher) {
     let mut rng = SimRng::seed_from_u64(1);
     let percept = sense(
         &pose,
-        emitters,
+        &emitters,
         Reads::ALL,
         &SensorParams::default(),
         &mut rng,

@@ -3,8 +3,9 @@
 //! `crl-sim`. Nothing else in the crate builds a world or an agent.
 
 use crl_adaptive::{Learner, NoLearner};
-use crl_body::{Contact, DampedBody, Drive, DriveParams, Physics, Pose, SensorParams};
-use crl_game::Arena;
+use crl_body::{Contact, DampedBody, Drive, DriveParams, PairParams, Physics, Pose, SensorParams};
+use crl_game::{Arena, Emitter};
+use crl_sim::world::emitters;
 use crl_sim::{Agent, World};
 use glam::DVec2;
 
@@ -33,6 +34,10 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
     let a = &exp.arena;
     let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
     let s = &exp.sensors;
+    let pair = |deg: f64, noise| PairParams {
+        angle: deg.to_radians(),
+        noise,
+    };
     let drive = DriveParams {
         k_v: exp.body.k_v,
         k_w: exp.body.k_w,
@@ -65,14 +70,16 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
         contact_distance: 2.0 * a.body_radius,
         drive,
         physics,
-        sensors: SensorParams {
-            range: s.range,
-            agent_angle: s.agent_angle_deg.to_radians(),
-            high_angle: s.high_angle_deg.to_radians(),
-            low_angle: s.low_angle_deg.to_radians(),
-            agent_noise: s.agent_noise,
-            spot_noise: s.spot_noise,
-        },
+        // The Battle of the Exes' emitter kinds, each with its configured pair.
+        sensors: SensorParams::new(
+            s.range,
+            &[
+                pair(s.high_angle_deg, s.spot_noise),
+                pair(s.low_angle_deg, s.spot_noise),
+                pair(s.agent_angle_deg, s.agent_noise),
+            ],
+        ),
+        emitters: emitters(&Emitter::BATTLE_OF_THE_EXES),
         dt: exp.body.dt,
         max_steps: exp.max_steps(),
         payoffs: cond.payoff,

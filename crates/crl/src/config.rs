@@ -474,6 +474,7 @@ impl ReactiveSection {
             seek_low: self.seek_low.apply(base.seek_low),
             avoid: self.avoid.apply(base.avoid),
             combine: self.combine.unwrap_or(base.combine),
+            wiring: base.wiring,
         }
     }
     fn fill(&mut self) {

@@ -99,17 +99,16 @@ fn a_lone_reactive_agent_reaches_a_spot() {
 
 #[test]
 fn avoidance_turns_away_from_an_agent_ahead_on_the_left() {
-    let quiet = SensorParams {
-        agent_noise: 0.0,
-        spot_noise: 0.0,
-        ..SensorParams::default()
-    };
+    let mut quiet = SensorParams::default();
+    for pair in &mut quiet.pairs {
+        pair.noise = 0.0;
+    }
     let pose = Pose::new(DVec2::ZERO, 0.0);
     let far = DVec2::new(1e3, 1e3);
     let other = DVec2::new(1.5, 0.6);
     let mut rng = SimRng::seed_from_u64(0);
-    let p: Percept = sense(&pose, [far, far, other], Reads::ALL, &quiet, &mut rng);
-    assert!(p.agent.left > p.agent.right);
+    let p: Percept = sense(&pose, &[far, far, other], Reads::ALL, &quiet, &mut rng);
+    assert!(p[2].left > p[2].right);
     for preset in [Preset::Ref2017, Preset::PaperLinear] {
         let b = Braitenberg::new(preset.params(), 4.0);
         let w = b.wheels(&p, Inhibition::default());

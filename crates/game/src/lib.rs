@@ -141,6 +141,26 @@ pub struct Layout {
     pub low: DVec2,
 }
 
+/// What the game puts in the arena for the bodies to sense, one emitter kind per sensor pair:
+/// a game declares its kinds in order, kind `k` being the `k`-th (the body's sensors and the
+/// reactive layer's wiring refer to a kind by that index).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Emitter {
+    /// This round's high spot.
+    HighSpot,
+    /// This round's low spot.
+    LowSpot,
+    /// The other player's body.
+    OtherAgent,
+}
+
+impl Emitter {
+    /// The Battle of the Exes' kinds, the 2017 simulator's three sensor pairs: the high spot,
+    /// the low spot, the other agent.
+    pub const BATTLE_OF_THE_EXES: [Emitter; 3] =
+        [Emitter::HighSpot, Emitter::LowSpot, Emitter::OtherAgent];
+}
+
 impl Layout {
     /// The layout with the high spot at `high_at`.
     pub fn new(arena: &Arena, high_at: Location) -> Self {
@@ -148,6 +168,15 @@ impl Layout {
             high_at,
             high: arena.position(high_at),
             low: arena.position(high_at.other()),
+        }
+    }
+
+    /// Where a spot emitter stands this round; `None` for the other agent, which moves.
+    pub fn spot(&self, e: Emitter) -> Option<DVec2> {
+        match e {
+            Emitter::HighSpot => Some(self.high),
+            Emitter::LowSpot => Some(self.low),
+            Emitter::OtherAgent => None,
         }
     }
 

@@ -12,7 +12,7 @@
 //! adaptive layer. What to inhibit is decided elsewhere (the inhibitor bridge).
 
 use crl_body::lanes::{PerceptLanes, WheelLanes};
-use crl_body::{Percept, Reads, SensorPair, WheelCommand};
+use crl_body::{Kind, MAX_KINDS, Percept, Reads, SensorPair, WheelCommand};
 
 use crate::lanes::InhibitionLanes;
 use serde::{Deserialize, Serialize};
@@ -65,13 +65,9 @@ pub trait ReactiveController: Send + Sync {
             let i = inh.get(l);
             let r = self.reads(i);
             let mut percept = p.get(l);
-            for (read, pair) in [
-                (r.high, &mut percept.high),
-                (r.low, &mut percept.low),
-                (r.agent, &mut percept.agent),
-            ] {
-                if !read {
-                    *pair = SensorPair::default();
+            for k in 0..MAX_KINDS {
+                if !r.has(k) {
+                    percept[k] = SensorPair::default();
                 }
             }
             let c = self.wheels(&percept, i);
@@ -316,6 +312,66 @@ const INV_FACT: [f64; 12] = [
     1.0 / 39916800.0,
 ];
 
+/// How a behaviour's wheels are wired to its sensor pair (Braitenberg's vehicles 2b and 2a).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Response {
+    /// Crossed excitatory, direct inhibitory: turns towards the emitter (the paper's spot
+    /// seeking).
+    Seek,
+    /// Direct excitatory, crossed inhibitory: turns away from it (the paper's collision
+    /// avoidance).
+    Avoid,
+}
+
+impl Response {
+    /// The transfers `[g(s.left), g(s.right)]` as seeking reads them: avoidance is seeking with
+    /// the sides exchanged (`(g_l - g_r, g_r - g_l)`), so one formula serves both, bit for bit.
+    #[inline(always)]
+    fn orient(self, [gl, gr]: [f64; 2]) -> [f64; 2] {
+        match self {
+            Response::Seek => [gl, gr],
+            Response::Avoid => [gr, gl],
+        }
+    }
+}
+
+/// One behaviour's sensor pair: the emitter kind it senses (its index in the game's
+/// declaration) and how its wheels respond.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tap {
+    /// The emitter kind read.
+    pub kind: Kind,
+    /// The wiring.
+    pub response: Response,
+}
+
+/// Which emitter kind each behaviour senses and how it responds: the only place the reactive
+/// layer meets a game's emitters. The default is the Battle of the Exes' (the paper's): seek the
+/// high spot (kind 0), seek the low spot (kind 1), avoid the other agent (kind 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wiring {
+    /// The behaviour that inhibition's `seek_high` switches off.
+    pub seek_high: Tap,
+    /// The behaviour that inhibition's `seek_low` switches off.
+    pub seek_low: Tap,
+    /// The behaviour that inhibition's `avoid` switches off.
+    pub avoid: Tap,
+}
+
+impl Default for Wiring {
+    fn default() -> Self {
+        let tap = |kind, response| Tap { kind, response };
+        Self {
+            seek_high: tap(0, Response::Seek),
+            seek_low: tap(1, Response::Seek),
+            avoid: tap(2, Response::Avoid),
+        }
+    }
+}
+
 /// All parameters of the Braitenberg reactive layer.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -330,6 +386,9 @@ pub struct BraitenbergParams {
     pub avoid: BehaviourParams,
     /// Combination rule.
     pub combine: Combine,
+    /// Which emitter kind each behaviour senses, and how it responds. Default: the paper's.
+    #[serde(default)]
+    pub wiring: Wiring,
 }
 
 /// The two named reactive presets: the 2017 simulator's and the paper's printed equations.
@@ -369,6 +428,7 @@ impl Preset {
                     scales_with_payoff: true,
                 },
                 combine: Combine::Mean,
+                wiring: Wiring::default(),
             },
             Preset::PaperLinear => {
                 let lin = BehaviourParams {
@@ -383,6 +443,7 @@ impl Preset {
                     seek_low: lin,
                     avoid: lin,
                     combine: Combine::Sum,
+                    wiring: Wiring::default(),
                 }
             }
         }
@@ -423,16 +484,11 @@ impl Braitenberg {
     }
 
     /// Seeking: crossed excitatory, direct inhibitory. The `(dl, dr)` differential terms of a
-    /// pair's transfers `[g(s.left), g(s.right)]`.
+    /// pair's transfers `[g(s.left), g(s.right)]` (avoidance: the same of the sides exchanged,
+    /// [`Response::orient`]).
     #[inline(always)]
     fn seek([gl, gr]: [f64; 2]) -> (f64, f64) {
         (gr - gl, gl - gr)
-    }
-
-    /// Avoidance: direct excitatory, crossed inhibitory.
-    #[inline(always)]
-    fn avoid([gl, gr]: [f64; 2]) -> (f64, f64) {
-        (gl - gr, gr - gl)
     }
 
     /// The running sum `d` plus one behaviour's terms.
@@ -473,26 +529,29 @@ impl ReactiveController for Braitenberg {
 
     /// An inhibited behaviour's sensor pair is not read.
     fn reads(&self, inh: Inhibition) -> Reads {
-        Reads {
-            high: !inh.seek_high,
-            low: !inh.seek_low,
-            agent: !inh.avoid,
-        }
+        let w = &self.params.wiring;
+        Reads::NONE
+            .with(w.seek_high.kind, !inh.seek_high)
+            .with(w.seek_low.kind, !inh.seek_low)
+            .with(w.avoid.kind, !inh.avoid)
     }
 
     #[inline(always)]
     fn wheels(&self, p: &Percept, inh: Inhibition) -> WheelCommand {
         // An inhibited behaviour's transfers are not computed.
         let q = &self.params;
+        let w = &q.wiring;
+        let term =
+            |b: &BehaviourParams, c: f64, t: Tap| Self::seek(t.response.orient(b.g2(c, p[t.kind])));
         let mut d = (0.0, 0.0);
         if !inh.seek_high {
-            d = Self::add(d, Self::seek(q.seek_high.g2(self.c_high, p.high)));
+            d = Self::add(d, term(&q.seek_high, self.c_high, w.seek_high));
         }
         if !inh.seek_low {
-            d = Self::add(d, Self::seek(q.seek_low.g2(self.c_low, p.low)));
+            d = Self::add(d, term(&q.seek_low, self.c_low, w.seek_low));
         }
         if !inh.avoid {
-            d = Self::add(d, Self::avoid(q.avoid.g2(self.c_avoid, p.agent)));
+            d = Self::add(d, term(&q.avoid, self.c_avoid, w.avoid));
         }
         self.command(d)
     }
@@ -556,11 +615,7 @@ mod tests {
     #[test]
     fn paper_linear_is_the_printed_equations() {
         let b = Braitenberg::new(Preset::PaperLinear.params(), 4.0);
-        let p = Percept {
-            high: pair(0.5, 0.2),
-            low: pair(0.1, 0.3),
-            agent: pair(0.4, 0.0),
-        };
+        let p = Percept::of(&[pair(0.5, 0.2), pair(0.1, 0.3), pair(0.4, 0.0)]);
         let w = b.wheels(&p, Inhibition::default());
         // m_l = f + (sH_r - sH_l) + (sL_r - sL_l) + (sA_l - sA_r)
         close(w.left, 0.3 + (0.2 - 0.5) + (0.3 - 0.1) + (0.4 - 0.0));
@@ -570,11 +625,7 @@ mod tests {
     #[test]
     fn ref_2017_is_mean_of_exp_transfers_scaled_by_stakes() {
         let b = Braitenberg::new(Preset::Ref2017.params(), 4.0);
-        let p = Percept {
-            high: pair(0.5, 0.2),
-            low: pair(0.1, 0.3),
-            agent: pair(0.4, 0.0),
-        };
+        let p = Percept::of(&[pair(0.5, 0.2), pair(0.1, 0.3), pair(0.4, 0.0)]);
         let w = b.wheels(&p, Inhibition::default());
         let g = |c: f64, k: f64, s: f64| c * (k * s).exp();
         let (ch, cl, ca) = (0.8 * 4.0, 0.8, 0.6 * 4.0);
@@ -596,11 +647,7 @@ mod tests {
     #[test]
     fn wheels_do_not_depend_on_the_pairs_it_does_not_read() {
         let b = Braitenberg::new(Preset::Ref2017.params(), 4.0);
-        let p = Percept {
-            high: pair(0.5, 0.2),
-            low: pair(0.1, 0.3),
-            agent: pair(0.4, 0.0),
-        };
+        let p = Percept::of(&[pair(0.5, 0.2), pair(0.1, 0.3), pair(0.4, 0.0)]);
         for bits in 0..8u8 {
             let inh = Inhibition {
                 seek_high: bits & 1 != 0,
@@ -608,11 +655,12 @@ mod tests {
                 avoid: bits & 4 != 0,
             };
             let r = b.reads(inh);
-            let blanked = Percept {
-                high: if r.high { p.high } else { pair(9.0, -9.0) },
-                low: if r.low { p.low } else { pair(9.0, -9.0) },
-                agent: if r.agent { p.agent } else { pair(9.0, -9.0) },
-            };
+            let mut blanked = p;
+            for k in 0..MAX_KINDS {
+                if !r.has(k) {
+                    blanked[k] = pair(9.0, -9.0);
+                }
+            }
             assert_eq!(b.wheels(&p, inh), b.wheels(&blanked, inh), "{inh:?}");
         }
     }
@@ -628,20 +676,55 @@ mod tests {
     }
 
     #[test]
+    fn the_wiring_names_the_kind_each_behaviour_reads_and_its_response() {
+        // Attraction to the other agent (kind 2), and the two seeking behaviours' kinds swapped.
+        let tap = |kind, response| Tap { kind, response };
+        let params = BraitenbergParams {
+            wiring: Wiring {
+                seek_high: tap(1, Response::Seek),
+                seek_low: tap(0, Response::Seek),
+                avoid: tap(2, Response::Seek),
+            },
+            ..Preset::PaperLinear.params()
+        };
+        let b = Braitenberg::new(params, 4.0);
+        assert_eq!(b.reads(Inhibition::default()), Reads::of(&[0, 1, 2]));
+        let only_avoid = Inhibition {
+            seek_high: true,
+            seek_low: true,
+            avoid: false,
+        };
+        assert_eq!(b.reads(only_avoid), Reads::of(&[2]));
+        // Agent on the left: now the right wheel is faster (turn left, towards it), by hand
+        // m_l = f + (sA_r - sA_l), m_r = f + (sA_l - sA_r).
+        let p = Percept::of(&[pair(0.0, 0.0), pair(0.0, 0.0), pair(0.6, 0.2)]);
+        let w = b.wheels(&p, only_avoid);
+        close(w.left, 0.3 + (0.2 - 0.6));
+        close(w.right, 0.3 + (0.6 - 0.2));
+        // Kind 1 drives high seeking; with low seeking off, kind 0 is not read at all.
+        let only_high = Inhibition {
+            seek_high: false,
+            seek_low: true,
+            avoid: true,
+        };
+        assert_eq!(b.reads(only_high), Reads::of(&[1]));
+        let mut q = Percept::default();
+        q[1] = pair(0.5, 0.1);
+        q[0] = pair(9.0, -9.0);
+        let w = b.wheels(&q, only_high);
+        close(w.left, 0.3 + (0.1 - 0.5));
+        close(w.right, 0.3 + (0.5 - 0.1));
+    }
+
+    #[test]
     fn seeking_turns_towards_and_avoidance_away() {
         let b = Braitenberg::new(Preset::PaperLinear.params(), 4.0);
         // Spot on the left: right wheel faster (turn left, towards it).
-        let p = Percept {
-            high: pair(0.6, 0.2),
-            ..Default::default()
-        };
+        let p = Percept::of(&[pair(0.6, 0.2)]);
         let w = b.wheels(&p, Inhibition::default());
         assert!(w.right > w.left);
         // Agent on the left: left wheel faster (turn right, away).
-        let p = Percept {
-            agent: pair(0.6, 0.2),
-            ..Default::default()
-        };
+        let p = Percept::of(&[pair(0.0, 0.0), pair(0.0, 0.0), pair(0.6, 0.2)]);
         let w = b.wheels(&p, Inhibition::default());
         assert!(w.left > w.right);
         let off = Inhibition {

@@ -73,9 +73,11 @@ impl Play {
             agents[0].inhibitor.inhibition(actions[0]),
             agents[1].inhibitor.inhibition(actions[1]),
         ];
+        // Only the kinds the game declares are sensed, whatever a controller asks for.
+        let kinds = world.sensors.kinds;
         let reads = [
-            agents[0].controller.reads(inhibition[0]),
-            agents[1].controller.reads(inhibition[1]),
+            agents[0].controller.reads(inhibition[0]).within(kinds),
+            agents[1].controller.reads(inhibition[1]).within(kinds),
         ];
         Self {
             layout,

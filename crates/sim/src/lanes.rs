@@ -20,8 +20,8 @@ use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
     drive_lanes, resolve_lanes, sense_lanes,
 };
-use crl_body::{Drive, Reads, Velocity, noise_terms};
-use crl_game::{Resolution, judge};
+use crl_body::{Drive, MAX_KINDS, Reads, Velocity, noise_terms};
+use crl_game::{Emitter, Resolution, judge};
 use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
 
@@ -151,7 +151,7 @@ pub(crate) fn play_alone<O: StepObserver>(
     obs: &mut O,
 ) -> (Resolution, u32) {
     let mut s = Steps::<1>::default();
-    s.launch(0, play);
+    s.launch(0, play, world);
     for step in 1..=world.max_steps {
         s.draw_noise(0, noise, world);
         s.step(world, agents);
@@ -199,8 +199,9 @@ struct Steps<const W: usize> {
     poses: [PoseLanes<W>; 2],
     /// The damped drive's velocities (unused by the settled drive).
     vel: [VelocityLanes<W>; 2],
-    high: PointLanes<W>,
-    low: PointLanes<W>,
+    /// Where each spot kind's emitter stands in each lane this play (unused for the other
+    /// agent's kind, which is the other body's position).
+    spots: [PointLanes<W>; MAX_KINDS],
     inhibition: [InhibitionLanes<W>; 2],
     /// The pairs each player of each lane reads this play.
     reads: [[Reads; W]; 2],
@@ -214,8 +215,7 @@ impl<const W: usize> Default for Steps<W> {
         Self {
             poses: Default::default(),
             vel: Default::default(),
-            high: Default::default(),
-            low: Default::default(),
+            spots: Default::default(),
             inhibition: Default::default(),
             reads: [[Reads::NONE; W]; 2],
             noise: Default::default(),
@@ -228,7 +228,7 @@ impl<const W: usize> Default for Steps<W> {
 impl<const W: usize> Steps<W> {
     /// Set lane `l` for the start of `play`.
     #[inline(always)]
-    fn launch(&mut self, l: usize, play: &Play) {
+    fn launch(&mut self, l: usize, play: &Play, world: &World) {
         for i in 0..2 {
             self.poses[i].set(l, play.poses[i]);
             // At rest at every launch (ref-2017's `restart` stops both bodies before a round).
@@ -236,8 +236,11 @@ impl<const W: usize> Steps<W> {
             self.inhibition[i].set(l, play.inhibition[i]);
             self.reads[i][l] = play.reads[i];
         }
-        self.high.set(l, play.layout.high);
-        self.low.set(l, play.layout.low);
+        for (spots, e) in self.spots.iter_mut().zip(&world.emitters) {
+            if let Some(at) = e.and_then(|e| play.layout.spot(e)) {
+                spots.set(l, at);
+            }
+        }
     }
 
     /// This step's sensor noise of lane `l` from its dyad's stream: player 1's draws, then
@@ -257,9 +260,14 @@ impl<const W: usize> Steps<W> {
         for i in 0..2 {
             // Only the pairs some lane reads are computed.
             let compute = self.reads[i].iter().fold(Reads::NONE, |a, r| a.union(*r));
+            let other = &self.poses[1 - i].position;
+            let emitters = std::array::from_fn(|k| match world.emitters[k] {
+                Some(Emitter::OtherAgent) => other,
+                _ => &self.spots[k],
+            });
             sense_lanes(
                 &self.poses[i],
-                [&self.high, &self.low, &self.poses[1 - i].position],
+                emitters,
                 &world.sensors,
                 compute,
                 &self.noise[i],
@@ -440,7 +448,7 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
         while !run.done() {
             let play = run.start_play();
             self.obs[l].round_start(&play.layout, play.actions, &play.poses);
-            self.steps.launch(l, &play);
+            self.steps.launch(l, &play, self.world);
             if self.world.max_steps > 0 {
                 return Some(Lane {
                     run,

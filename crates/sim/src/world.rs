@@ -1,8 +1,8 @@
 //! The world of a condition: the arena, the bodies' physics, the sensors, the time step and
 //! the game's rules, all fixed for a run, and how a body starts a round.
 
-use crl_body::{DriveParams, Physics, Pose, SensorParams};
-use crl_game::{Arena, Payoffs, TimeoutPolicy};
+use crl_body::{DriveParams, MAX_KINDS, Physics, Pose, SensorParams};
+use crl_game::{Arena, Emitter, Payoffs, TimeoutPolicy};
 
 /// Everything about the arena and physics of a condition that does not change during a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,8 +17,11 @@ pub struct World {
     pub drive: DriveParams,
     /// The drive, contact and walls options (`body.drive`, `body.contact`, `arena.walls`).
     pub physics: Physics,
-    /// Sensor geometry and noise.
+    /// Sensor geometry and noise, one pair per emitter kind.
     pub sensors: SensorParams,
+    /// The game's emitter kinds, in the order of the sensor pairs (`None` past the last one):
+    /// kind `k`'s sensors see `emitters[k]` ([`emitters`]).
+    pub emitters: [Option<Emitter>; MAX_KINDS],
     /// Time step, s.
     pub dt: f64,
     /// Steps before a timeout.
@@ -29,6 +32,19 @@ pub struct World {
     pub timeout_policy: TimeoutPolicy,
     /// Consecutive replays before a timeout counts as a tie.
     pub max_replays: u32,
+}
+
+/// A game's declaration of its emitter kinds as a world holds it: `kinds` in order, then
+/// `None`.
+///
+/// # Panics
+/// With more than [`MAX_KINDS`] kinds (the configuration refuses more before this).
+pub fn emitters(kinds: &[Emitter]) -> [Option<Emitter>; MAX_KINDS] {
+    assert!(
+        kinds.len() <= MAX_KINDS,
+        "at most {MAX_KINDS} emitter kinds"
+    );
+    std::array::from_fn(|k| kinds.get(k).copied())
 }
 
 /// How a body starts a round.
@@ -66,6 +82,7 @@ pub(crate) mod tests {
                 radius,
             },
             sensors: SensorParams::default(),
+            emitters: emitters(&Emitter::BATTLE_OF_THE_EXES),
             dt: 0.02,
             max_steps: 1500,
             payoffs: Payoffs {
