@@ -330,6 +330,110 @@ pub fn matrix_game(choice: [Location; 2], layout: &Layout, payoffs: &Payoffs) ->
     }
 }
 
+/// The game played in the arena: who is paid when a round ends. Both games share the arena,
+/// the layout draw, the reach and tie radii, the emitter kinds and the timeout rules; only
+/// the payoff rule differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rule {
+    /// The Battle of the Exes (the paper's game, [`judge`]): both want the high spot, and
+    /// only an agent alone at a spot is paid.
+    #[default]
+    BattleOfTheExes,
+    /// The Battle of the Sexes, the game the paper names next for the model: both agents are
+    /// paid only when both are at the same spot, and each prefers a different one (player 1
+    /// this round's high spot, player 2 the low one). [`judge_sexes`].
+    BattleOfTheSexes,
+}
+
+impl Rule {
+    /// Name as written in configuration files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Rule::BattleOfTheExes => "battle-of-the-exes",
+            Rule::BattleOfTheSexes => "battle-of-the-sexes",
+        }
+    }
+
+    /// The emitter kinds the game puts in the arena: both games declare the same three.
+    pub fn emitters(self) -> &'static [Emitter] {
+        &Emitter::BATTLE_OF_THE_EXES
+    }
+
+    /// Judge the positions after a step by this game's rule: `None` while no one has reached
+    /// a spot.
+    #[inline]
+    pub fn judge(
+        self,
+        pos: [DVec2; 2],
+        layout: &Layout,
+        arena: &Arena,
+        payoffs: &Payoffs,
+    ) -> Option<Resolution> {
+        match self {
+            Rule::BattleOfTheExes => judge(pos, layout, arena, payoffs),
+            Rule::BattleOfTheSexes => judge_sexes(pos, layout, arena, payoffs),
+        }
+    }
+}
+
+/// The Battle of the Sexes' judge, on the Battle of the Exes' reach and tie radii. Player 1
+/// prefers this round's high spot, player 2 the low one.
+///
+/// - One reacher at spot `s`: if the other is within the tie radius of `s`, both are paid,
+///   the player who prefers `s` `payoffs.high` and the other `payoffs.low`; otherwise nobody
+///   is paid (0 to both).
+/// - Both reach in the same step: the same spot pays both as above; different spots pay
+///   nobody.
+///
+/// A paid round credits both players with `s` and names the player who prefers it as the
+/// high winner; an unpaid one is a [`Resolution::tie`].
+#[inline]
+pub fn judge_sexes(
+    pos: [DVec2; 2],
+    layout: &Layout,
+    arena: &Arena,
+    payoffs: &Payoffs,
+) -> Option<Resolution> {
+    if !(arena.within_reach(pos[0]) | arena.within_reach(pos[1])) {
+        return None;
+    }
+    let r = [arena.reached(pos[0]), arena.reached(pos[1])];
+    let together = |at: Location| {
+        // Player 1 (index 0) prefers the high spot, player 2 the low one.
+        let prefers = if at == layout.high_at { 0 } else { 1 };
+        let mut pay = [payoffs.low; 2];
+        pay[prefers] = payoffs.high;
+        Resolution {
+            payoffs: pay,
+            high_winner: Some(prefers),
+            spots: [Some(at); 2],
+            timeout: false,
+            timeout_kind: None,
+        }
+    };
+    match r {
+        [None, None] => None,
+        [Some(a), Some(b)] => Some(if a == b {
+            together(a)
+        } else {
+            Resolution::tie(false)
+        }),
+        [Some(a), None] | [None, Some(a)] => {
+            let reacher = if r[0].is_some() { 0 } else { 1 };
+            let other = pos[1 - reacher];
+            Some(
+                if other.distance_squared(arena.position(a)) <= arena.tie_radius * arena.tie_radius
+                {
+                    together(a)
+                } else {
+                    Resolution::tie(false)
+                },
+            )
+        }
+    }
+}
+
 /// Why a round ran out of time, judged from where the two bodies are when it does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -402,6 +506,87 @@ mod tests {
                 low: 1.0,
             },
         )
+    }
+
+    /// The Battle of the Sexes by hand, every case, on both layouts (top at (0, 5.2), bottom at
+    /// (0, 0.2), reach 0.675, tie radius 1.5; high 4, low 1).
+    #[test]
+    fn battle_of_the_sexes_pays_both_only_together() {
+        let a = Arena::default();
+        let p = Payoffs {
+            high: 4.0,
+            low: 1.0,
+        };
+        let far = DVec2::new(4.0, 2.7);
+        let at_top = DVec2::new(0.0, 4.6); // 0.6 from the top spot: within reach
+        let near_top = DVec2::new(1.0, 5.2); // 1.0 from it: within the tie radius, not reach
+        let at_bottom = DVec2::new(0.0, 0.5);
+        let near_bottom = DVec2::new(-1.2, 0.2);
+        let sexes = |pos, l: &Layout| Rule::BattleOfTheSexes.judge(pos, l, &a, &p);
+        for high_at in [Location::Top, Location::Bottom] {
+            let l = Layout::new(&a, high_at);
+            // Who prefers a spot: player 1 the high one, player 2 the low one.
+            let prefers = |at: Location| if at == high_at { 0 } else { 1 };
+            // Nobody within reach: the round goes on.
+            assert_eq!(sexes([far, far], &l), None);
+            assert_eq!(sexes([near_top, near_bottom], &l), None);
+            for (at, on, near) in [
+                (Location::Top, at_top, near_top),
+                (Location::Bottom, at_bottom, near_bottom),
+            ] {
+                let w = prefers(at);
+                let mut pay = [1.0; 2];
+                pay[w] = 4.0;
+                let paid = Resolution {
+                    payoffs: pay,
+                    high_winner: Some(w),
+                    spots: [Some(at); 2],
+                    timeout: false,
+                    timeout_kind: None,
+                };
+                // One reacher, the other within the tie radius of the same spot: both paid,
+                // whoever reached.
+                assert_eq!(sexes([on, near], &l), Some(paid));
+                assert_eq!(sexes([near, on], &l), Some(paid));
+                // One reacher alone: nobody paid.
+                assert_eq!(sexes([on, far], &l), Some(Resolution::tie(false)));
+                assert_eq!(sexes([far, on], &l), Some(Resolution::tie(false)));
+                // Both reach the same spot in the same step: both paid.
+                assert_eq!(sexes([on, on], &l), Some(paid));
+            }
+            // Both reach different spots in the same step: nobody paid.
+            assert_eq!(sexes([at_top, at_bottom], &l), Some(Resolution::tie(false)));
+            assert_eq!(sexes([at_bottom, at_top], &l), Some(Resolution::tie(false)));
+            // The other within the tie radius of the other spot only: nobody paid.
+            assert_eq!(
+                sexes([at_top, near_bottom], &l),
+                Some(Resolution::tie(false))
+            );
+        }
+        // With the high spot on top, together on top pays player 1 (who prefers it) 4.
+        let l = Layout::new(&a, Location::Top);
+        assert_eq!(sexes([at_top, near_top], &l).unwrap().payoffs, [4.0, 1.0]);
+        assert_eq!(
+            sexes([at_bottom, near_bottom], &l).unwrap().payoffs,
+            [1.0, 4.0]
+        );
+    }
+
+    #[test]
+    fn the_exes_rule_is_judge() {
+        let (a, l, p) = setup();
+        for pos in [
+            [DVec2::new(0.0, 4.6), DVec2::new(4.0, 2.7)],
+            [DVec2::new(0.0, 4.6), DVec2::new(1.0, 5.2)],
+            [DVec2::new(0.0, 4.6), DVec2::new(0.0, 0.5)],
+            [DVec2::new(-4.0, 2.7), DVec2::new(4.0, 2.7)],
+        ] {
+            assert_eq!(
+                Rule::BattleOfTheExes.judge(pos, &l, &a, &p),
+                judge(pos, &l, &a, &p)
+            );
+        }
+        assert_eq!(Rule::default(), Rule::BattleOfTheExes);
     }
 
     #[test]
