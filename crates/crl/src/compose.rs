@@ -4,7 +4,8 @@
 
 use crl_adaptive::{Learner, NoLearner};
 use crl_body::{Contact, DampedBody, Drive, DriveParams, PairParams, Physics, Pose, SensorParams};
-use crl_game::{Arena, Emitter};
+use crl_game::Arena;
+use crl_reactive::BraitenbergParams;
 use crl_sim::world::emitters;
 use crl_sim::{Agent, World};
 use glam::DVec2;
@@ -70,7 +71,8 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
         contact_distance: 2.0 * a.body_radius,
         drive,
         physics,
-        // The Battle of the Exes' emitter kinds, each with its configured pair.
+        // The game's emitter kinds (both games declare the Battle of the Exes' three), each
+        // with its configured pair.
         sensors: SensorParams::new(
             s.range,
             &[
@@ -79,10 +81,11 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
                 pair(s.agent_angle_deg, s.agent_noise),
             ],
         ),
-        emitters: emitters(&Emitter::BATTLE_OF_THE_EXES),
+        emitters: emitters(exp.game.rule.emitters()),
         dt: exp.body.dt,
         max_steps: exp.max_steps(),
         payoffs: cond.payoff,
+        rule: exp.game.rule,
         timeout_policy: exp.rounds.timeout_policy,
         max_replays: exp.rounds.max_replays,
     }
@@ -98,11 +101,14 @@ pub fn build_agents(
 ) -> Result<[Agent; 2], ComposeError> {
     let spec = registry.model(cond.model.as_str())?;
     let names = exp.learners_for(cond);
-    let cx = ControllerContext {
-        params: exp.reactive.params(),
-        payoff_scale: exp.reactive.payoff_scale(&cond.payoff),
-    };
     let mk = |player: usize| -> Result<Agent, ComposeError> {
+        let cx = ControllerContext {
+            params: BraitenbergParams {
+                wiring: exp.game.wiring(player),
+                ..exp.reactive.params()
+            },
+            payoff_scale: exp.reactive.payoff_scale(&cond.payoff),
+        };
         let learner: Box<dyn Learner> = match spec.learner {
             LearnerChoice::Off => Box::new(NoLearner),
             LearnerChoice::Configured => registry

@@ -9,8 +9,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crl_adaptive::ActorCriticParams;
-use crl_game::{Mode, Payoffs, TimeoutPolicy};
-use crl_reactive::{BehaviourParams, BraitenbergParams, Combine, Preset, Transfer};
+use crl_game::{Mode, Payoffs, Rule, TimeoutPolicy};
+use crl_reactive::{
+    BehaviourParams, BraitenbergParams, Combine, Preset, Response, Tap, Transfer, Wiring,
+};
 use serde::{Deserialize, Serialize};
 
 /// What can go wrong with an experiment file.
@@ -495,6 +497,54 @@ impl ReactiveSection {
     }
 }
 
+/// `[game]`: the payoff rule and each player's reactive wiring.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GameSection {
+    /// `battle-of-the-exes` (default, the paper's game) or `battle-of-the-sexes`.
+    pub rule: Rule,
+    /// Player 1's wiring (`seek_high`, `seek_low`, `avoid`, each `{ kind, response }`); `None`:
+    /// the rule's ([`GameSection::wiring`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wiring_1: Option<Wiring>,
+    /// Player 2's wiring; `None`: the rule's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wiring_2: Option<Wiring>,
+}
+
+impl GameSection {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The wiring a rule gives a player when the file gives none: the paper's in the Battle of
+    /// the Exes; in the Battle of the Sexes the same spot taps (go-high seeks this round's high
+    /// spot, go-low the low one, for both players) with the other agent sought instead of
+    /// avoided, since both are paid only together.
+    pub fn rule_wiring(rule: Rule) -> Wiring {
+        match rule {
+            Rule::BattleOfTheExes => Wiring::default(),
+            Rule::BattleOfTheSexes => Wiring {
+                avoid: Tap {
+                    kind: 2,
+                    response: Response::Seek,
+                },
+                ..Wiring::default()
+            },
+        }
+    }
+
+    /// Player `player`'s (0 or 1) wiring: the file's, or the rule's.
+    pub fn wiring(&self, player: usize) -> Wiring {
+        let given = if player == 0 {
+            self.wiring_1
+        } else {
+            self.wiring_2
+        };
+        given.unwrap_or(Self::rule_wiring(self.rule))
+    }
+}
+
 /// `[adaptive]`: the default learner pair and each learner's parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -637,6 +687,11 @@ pub struct Experiment {
     /// Round timing.
     #[serde(default)]
     pub rounds: RoundsSection,
+    /// The game played and each player's reactive wiring. Left out of the resolved file when
+    /// it is the default (the Battle of the Exes, the paper's wiring), so that the resolved
+    /// files and hashes of the experiments written before it stay the same.
+    #[serde(default, skip_serializing_if = "GameSection::is_default")]
+    pub game: GameSection,
     /// The human benchmark, if the experiment compares with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub humans: Option<HumansSection>,
@@ -810,6 +865,25 @@ impl Experiment {
                 format!("{:?}", a.bottom),
                 "must differ from arena.top",
             );
+        }
+        let kinds = self.game.rule.emitters().len();
+        for (player, key) in [(0, "game.wiring_1"), (1, "game.wiring_2")] {
+            let w = self.game.wiring(player);
+            for (name, tap) in [
+                ("seek_high", w.seek_high),
+                ("seek_low", w.seek_low),
+                ("avoid", w.avoid),
+            ] {
+                if tap.kind >= kinds {
+                    v.fail(
+                        &format!("{key}.{name}.kind"),
+                        tap.kind.to_string(),
+                        &format!(
+                            "an emitter kind the game declares, 0..{kinds} (0 the high spot, 1 the low spot, 2 the other agent)"
+                        ),
+                    );
+                }
+            }
         }
         v.positive("body.k_v", self.body.k_v);
         v.non_negative("body.k_w", self.body.k_w);
@@ -1641,6 +1715,14 @@ fn schema_of(mut doc: toml::Value) -> toml::Value {
                 c.entry("learners").or_insert_with(|| learners.clone());
             }
         }
+        // The game section is left out of a default file: every key of it can still be set.
+        if let Ok(game) = toml::Value::try_from(GameSection {
+            wiring_1: Some(Wiring::default()),
+            wiring_2: Some(Wiring::default()),
+            ..GameSection::default()
+        }) {
+            t.entry("game").or_insert(game);
+        }
         t.entry("humans").or_insert_with(|| {
             toml::Value::Table(toml::Table::from_iter([("table".to_string(), text())]))
         });
@@ -1845,6 +1927,62 @@ dyads = 50
     fn load(text: &str, overrides: &[&str]) -> Result<Experiment, ConfigError> {
         let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
         Experiment::from_str_at(text, Path::new("test.toml"), &o)
+    }
+
+    #[test]
+    fn the_game_defaults_to_the_exes_and_stays_out_of_the_resolved_file() {
+        let e = load(MIN, &[]).unwrap();
+        assert_eq!(e.game.rule, Rule::BattleOfTheExes);
+        assert_eq!(e.game.wiring(0), Wiring::default());
+        assert_eq!(e.game.wiring(1), Wiring::default());
+        assert!(!e.to_toml().contains("[game"));
+    }
+
+    #[test]
+    fn the_battle_of_the_sexes_seeks_the_other_agent_and_takes_each_players_wiring() {
+        let text = format!("[game]\nrule = \"battle-of-the-sexes\"\n{MIN}");
+        let e = load(&text, &[]).unwrap();
+        assert_eq!(e.game.rule, Rule::BattleOfTheSexes);
+        let seek_other = Wiring {
+            avoid: Tap {
+                kind: 2,
+                response: Response::Seek,
+            },
+            ..Wiring::default()
+        };
+        assert_eq!(e.game.wiring(0), seek_other);
+        assert_eq!(e.game.wiring(1), seek_other);
+        // A player's own wiring: player 2's go-high seeking the low spot.
+        let text = format!(
+            "[game]\nrule = \"battle-of-the-sexes\"\nwiring_2 = {{ seek_high = {{ kind = 1, response = \"seek\" }}, seek_low = {{ kind = 0, response = \"seek\" }}, avoid = {{ kind = 2, response = \"avoid\" }} }}\n{MIN}"
+        );
+        let e = load(&text, &[]).unwrap();
+        assert_eq!(e.game.wiring(0), seek_other);
+        assert_eq!(e.game.wiring(1).seek_high.kind, 1);
+        assert_eq!(e.game.wiring(1).seek_low.kind, 0);
+        assert_eq!(e.game.wiring(1).avoid.response, Response::Avoid);
+        // The resolved file keeps the section and reads back the same.
+        let back: Experiment = toml::from_str(&e.to_toml()).unwrap();
+        assert_eq!(back.game, e.game);
+        // The rule can be set from the command line.
+        let e = load(MIN, &["game.rule=battle-of-the-sexes"]).unwrap();
+        assert_eq!(e.game.rule, Rule::BattleOfTheSexes);
+    }
+
+    #[test]
+    fn a_wiring_kind_the_game_does_not_declare_is_refused_where_it_stands() {
+        let text = format!(
+            "[game]\nwiring_1 = {{ seek_high = {{ kind = 0, response = \"seek\" }}, seek_low = {{ kind = 3, response = \"seek\" }}, avoid = {{ kind = 2, response = \"avoid\" }} }}\n{MIN}"
+        );
+        match load(&text, &[]).unwrap_err() {
+            ConfigError::Invalid { key, value, .. } => {
+                assert_eq!(key, "game.wiring_1.seek_low.kind");
+                assert_eq!(value, "3");
+            }
+            e => panic!("{e}"),
+        }
+        let err = load(MIN, &["game.rule=battle-of-the-moon"]).unwrap_err();
+        assert!(err.to_string().contains("battle-of-the-moon"), "{err}");
     }
 
     #[test]

@@ -22,7 +22,7 @@ use crl_body::lanes::{
     drive_lanes, resolve_lanes, sense_lanes,
 };
 use crl_body::{Drive, MAX_KINDS, Reads, Velocity, noise_terms};
-use crl_game::{Emitter, Layout, Resolution, judge};
+use crl_game::{Emitter, Layout, Resolution};
 use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
 
@@ -333,13 +333,15 @@ impl<const W: usize> Steps<W> {
         if !self.near(l, world) {
             return None;
         }
-        judge(
-            self.positions(l),
-            &play.layout,
-            &world.arena,
-            &world.payoffs,
-        )
-        .map(|r| (r, step))
+        world
+            .rule
+            .judge(
+                self.positions(l),
+                &play.layout,
+                &world.arena,
+                &world.payoffs,
+            )
+            .map(|r| (r, step))
     }
 
     /// Lane `l`'s play ended by its time running out, where the bodies stand.

@@ -2,7 +2,7 @@
 //! the game's rules, all fixed for a run, and how a body starts a round.
 
 use crl_body::{DriveParams, MAX_KINDS, Physics, Pose, SensorParams};
-use crl_game::{Arena, Emitter, Payoffs, TimeoutPolicy};
+use crl_game::{Arena, Emitter, Payoffs, Rule, TimeoutPolicy};
 
 /// Everything about the arena and physics of a condition that does not change during a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +28,8 @@ pub struct World {
     pub max_steps: u32,
     /// Spot payoffs.
     pub payoffs: Payoffs,
+    /// The game's payoff rule (the Battle of the Exes or of the Sexes).
+    pub rule: Rule,
     /// Timeout policy.
     pub timeout_policy: TimeoutPolicy,
     /// Consecutive replays before a timeout counts as a tie.
@@ -89,6 +91,7 @@ pub(crate) mod tests {
                 high: 4.0,
                 low: 1.0,
             },
+            rule: Rule::BattleOfTheExes,
             timeout_policy: TimeoutPolicy::Tie,
             max_replays: 0,
         }
