@@ -1372,8 +1372,9 @@ pub fn is_preset_override(o: &str) -> bool {
 
 /// The preset `reference` names (errors name the experiment `file`).
 /// A shipped name comes from [`PRESETS`]; anything else that looks like a file (ends in `.toml`
-/// or has a path separator) is read from `base.join(reference)` and recorded by its absolute
-/// path.
+/// or has a path separator) is read from `base.join(reference)`, and any other name from
+/// `NAME.toml` of the experiment's [`presets_dir`] (so `--preset calibrated` finds
+/// `experiments/presets/calibrated.toml`); a file is recorded by its absolute path.
 fn preset_source(
     reference: &str,
     base: &Path,
@@ -1396,14 +1397,40 @@ fn preset_source(
     let is_file = reference.ends_with(".toml")
         || reference.contains('/')
         || reference.contains(std::path::MAIN_SEPARATOR);
-    if !is_file {
-        let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-        return Err(fail(format!(
-            "no such preset; the presets are {}, or give the path of a preset file (.toml)",
-            names.join(", ")
-        )));
-    }
-    let p = base.join(reference);
+    let p = if is_file {
+        base.join(reference)
+    } else {
+        // Any other name is a file of the experiment's repository: `experiments/presets/NAME.toml`.
+        let dir = presets_dir(file);
+        let found = dir
+            .as_ref()
+            .map(|d| d.join(format!("{reference}.toml")))
+            .filter(|p| p.is_file());
+        match found {
+            Some(p) => p,
+            None => {
+                let mut names: Vec<String> = PRESETS.iter().map(|(n, _)| n.to_string()).collect();
+                for n in dir.as_deref().map(preset_names).unwrap_or_default() {
+                    if !names.contains(&n) {
+                        names.push(n);
+                    }
+                }
+                let looked = dir.map_or_else(
+                    || "no experiments/presets/ folder above the experiment".to_owned(),
+                    |d| {
+                        format!(
+                            "looked for {}",
+                            d.join(format!("{reference}.toml")).display()
+                        )
+                    },
+                );
+                return Err(fail(format!(
+                    "no such preset ({looked}); the presets are {}, or give the path of a preset file (.toml)",
+                    names.join(", ")
+                )));
+            }
+        }
+    };
     match std::fs::metadata(&p) {
         Ok(m) if !m.is_file() => return Err(fail(format!("{}: not a file", p.display()))),
         Err(e) => return Err(fail(format!("{}: cannot read: {e}", p.display()))),
@@ -1418,6 +1445,39 @@ fn preset_source(
         text,
         label,
     })
+}
+
+/// The presets folder of the repository an experiment file belongs to: the nearest folder at
+/// or above the file's own that is `experiments/` with a `presets/` folder in it, or holds
+/// `experiments/presets/`.
+pub fn presets_dir(experiment: &Path) -> Option<PathBuf> {
+    let parent = experiment
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let start = std::fs::canonicalize(parent).ok()?;
+    start.ancestors().find_map(|a| {
+        if a.file_name().is_some_and(|n| n == "experiments") && a.join("presets").is_dir() {
+            Some(a.join("presets"))
+        } else {
+            Some(a.join("experiments").join("presets")).filter(|d| d.is_dir())
+        }
+    })
+}
+
+/// The preset names of a presets folder: its `.toml` files' stems, sorted.
+fn preset_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "toml") && p.is_file())
+                .filter_map(|p| p.file_stem().and_then(|s| s.to_str()).map(str::to_owned))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
 }
 
 /// A preset's text and how to name it.
@@ -2138,6 +2198,52 @@ dyads = 50
         let e = load(&text, &["reactive.seek_low.k=3"]).unwrap();
         assert_eq!(e.reactive.params().seek_low.k, 3.0);
         assert_eq!(e.reactive.preset, None);
+    }
+
+    #[test]
+    fn a_preset_name_is_a_file_of_the_experiments_presets_folder() {
+        let root = std::env::temp_dir().join(format!("crl-preset-name-{}", std::process::id()));
+        let exps = root.join("experiments");
+        let sub = exps.join("more");
+        std::fs::create_dir_all(exps.join("presets")).unwrap();
+        std::fs::create_dir_all(&sub).unwrap();
+        std::fs::write(exps.join("presets/slow.toml"), "[body]\nk_v = 10.0\n").unwrap();
+        std::fs::write(exps.join("e.toml"), MIN).unwrap();
+        std::fs::write(sub.join("e.toml"), MIN).unwrap();
+        let abs = std::fs::canonicalize(exps.join("presets/slow.toml")).unwrap();
+        // From the experiments folder and from a folder below it, by name on the command line
+        // and in the file.
+        for e in [exps.join("e.toml"), sub.join("e.toml")] {
+            let x = Experiment::load(&e, &["reactive.preset=slow".into()]).unwrap();
+            assert_eq!(x.body.k_v, 10.0);
+            assert_eq!(x.reactive.preset.as_deref(), Some(abs.to_str().unwrap()));
+        }
+        std::fs::write(
+            exps.join("named.toml"),
+            format!("[reactive]\npreset = \"slow\"\n{MIN}"),
+        )
+        .unwrap();
+        let x = Experiment::load(&exps.join("named.toml"), &[]).unwrap();
+        assert_eq!(x.body.k_v, 10.0);
+        // The repository's root holding experiments/presets/ is found too.
+        std::fs::write(root.join("top.toml"), MIN).unwrap();
+        let x = Experiment::load(&root.join("top.toml"), &["reactive.preset=slow".into()]).unwrap();
+        assert_eq!(x.body.k_v, 10.0);
+        assert_eq!(
+            presets_dir(&sub.join("e.toml")),
+            Some(abs.parent().unwrap().to_owned())
+        );
+        // A name that is not there lists the shipped names and the folder's.
+        let err = Experiment::load(&exps.join("e.toml"), &["reactive.preset=fast".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("preset `fast`")
+                && err.contains("fast.toml")
+                && err.contains("the presets are ref-2017, paper-linear, slow,"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]
