@@ -93,14 +93,8 @@ pub(crate) fn run(c: &CalibrateCli, registry: &crl::Registry) -> Result<(), CliE
             )
             .expect("writing to a String cannot fail");
         }
-        match &r.recommended {
-            Some(set) => writeln!(
-                text,
-                "{} settings meet every calibrate pattern; recommended: {}",
-                r.region,
-                set.join(" ")
-            ),
-            None => writeln!(
+        if r.region == 0 {
+            writeln!(
                 text,
                 "no setting meets every calibrate pattern; in tension (never met together): {}",
                 if r.in_tension.is_empty() {
@@ -112,6 +106,27 @@ pub(crate) fn run(c: &CalibrateCli, registry: &crl::Registry) -> Result<(), CliE
                         .collect::<Vec<_>>()
                         .join(", ")
                 }
+            )
+            .expect("writing to a String cannot fail");
+        }
+        match &r.recommended {
+            Some(set) => writeln!(
+                text,
+                "{} settings meet every calibrate pattern; recommended ({:?}): setting {} ({}), not meeting {}",
+                r.region,
+                r.recommend,
+                r.recommended_setting.unwrap_or(0),
+                set.join(" "),
+                if r.recommended_unmet.is_empty() {
+                    "none".to_string()
+                } else {
+                    r.recommended_unmet.join(", ")
+                }
+            ),
+            None => writeln!(
+                text,
+                "no recommended setting (recommend = {:?} needs a setting meeting every calibrate pattern)",
+                r.recommend
             ),
         }
         .expect("writing to a String cannot fail");

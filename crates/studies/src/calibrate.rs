@@ -482,7 +482,8 @@ pub struct Found {
     pub settings: Vec<Judged>,
     /// Indices of the design settings meeting every `calibrate` pattern.
     pub region: Vec<usize>,
-    /// The recommended setting (one of `region`).
+    /// The recommended setting: one of `region` as [`search`] gives it; the study then applies
+    /// the search file's [`Recommend`] rule.
     pub recommended: Option<usize>,
 }
 
@@ -692,6 +693,68 @@ fn recommend(judged: &[Judged], region: &[usize], cal: &[usize]) -> Option<usize
     })
 }
 
+/// How the search file's `recommend` key chooses the recommended setting.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Recommend {
+    /// Only a setting of the region (meeting every `calibrate` pattern): the largest sum of
+    /// `calibrate` fractions, then the nearest the region's median, then the first. No region,
+    /// no recommendation (the default).
+    #[default]
+    Region,
+    /// The design setting meeting the most `calibrate` patterns (at more than half the seeds),
+    /// whether or not it meets them all; among equals, the larger mean hold fraction over the
+    /// `calibrate` patterns, then the lower setting index. With a region, the choice is one
+    /// of the region's.
+    MostPatterns,
+}
+
+impl Recommend {
+    /// The rule in words, for the preset's comments and the report.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Recommend::Region => {
+                "a setting meeting every calibrate pattern (ties: the larger sum of calibrate hold fractions, then the nearest the region's median)"
+            }
+            Recommend::MostPatterns => {
+                "the setting meeting the most calibrate patterns (ties: the larger mean calibrate hold fraction, then the lower setting index)"
+            }
+        }
+    }
+}
+
+/// The recommended setting under `rule` (see [`Recommend`]).
+pub fn recommended(found: &Found, patterns: &[Pattern], rule: Recommend) -> Option<usize> {
+    let cal = calibrate_idx(patterns);
+    match rule {
+        Recommend::Region => recommend(&found.settings, &found.region, &cal),
+        Recommend::MostPatterns => most_patterns(&found.settings, &cal),
+    }
+}
+
+/// The design setting meeting the most of the patterns `cal`; ties: the larger mean hold
+/// fraction over them, then the lower index.
+fn most_patterns(judged: &[Judged], cal: &[usize]) -> Option<usize> {
+    let mean = |i: usize| score(&judged[i], cal).1 / cal.len().max(1) as f64;
+    (0..judged.len())
+        .filter(|&i| judged[i].setting.unit.is_some())
+        .min_by(|&a, &b| {
+            let (ma, mb) = (score(&judged[a], cal).0, score(&judged[b], cal).0);
+            mb.cmp(&ma)
+                .then(mean(b).total_cmp(&mean(a)))
+                .then(a.cmp(&b))
+        })
+}
+
+/// The `calibrate` patterns setting `i` does not meet, by name.
+pub fn unmet_calibrate(found: &Found, patterns: &[Pattern], i: usize) -> Vec<String> {
+    calibrate_idx(patterns)
+        .into_iter()
+        .filter(|&k| !found.settings[i].met(k))
+        .map(|k| patterns[k].name.clone())
+        .collect()
+}
+
 /// Pairwise co-satisfaction of the `calibrate` patterns over the design settings: (a, b, met a,
 /// met b, met both). A pair that no setting meets together while each is met alone is in tension.
 pub fn tension(found: &Found, patterns: &[Pattern]) -> Vec<(usize, usize, usize, usize, usize)> {
@@ -737,6 +800,10 @@ struct StudySection {
     per_elite: Option<usize>,
     #[serde(default)]
     radius: Option<f64>,
+    /// How to choose the recommended setting (default `region`). Not part of the plan: it
+    /// decides nothing about which replicates run, so changing it re-reads the journals.
+    #[serde(default)]
+    recommend: Option<Recommend>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -792,8 +859,14 @@ pub struct CalibrateReport {
     pub seconds: f64,
     /// Design settings meeting every `calibrate` pattern.
     pub region: usize,
+    /// The rule that chose the recommended setting.
+    pub recommend: Recommend,
     /// The recommended setting's `--set` assignments, if any.
     pub recommended: Option<Vec<String>>,
+    /// The recommended setting's number (1-based, as in `settings.csv`), if any.
+    pub recommended_setting: Option<usize>,
+    /// The `calibrate` patterns the recommended setting does not meet (empty in the region).
+    pub recommended_unmet: Vec<String>,
     /// Per pattern: name, role, and the number of design settings meeting it.
     pub patterns: Vec<(String, Role, usize)>,
     /// Per anchor: name and the patterns it meets.
@@ -1057,7 +1130,7 @@ pub fn calibrate(
         }
         Ok(holds)
     };
-    let found = search(
+    let mut found = search(
         &factors,
         &anchors,
         &search_spec,
@@ -1066,6 +1139,8 @@ pub fn calibrate(
         opts.threads,
         judge,
     )?;
+    let rule = st.recommend.unwrap_or_default();
+    found.recommended = recommended(&found, &patterns, rule);
     let dyads: u64 = exps.iter().map(|e| e.3).sum();
     let report = write_results(
         out,
@@ -1074,6 +1149,7 @@ pub fn calibrate(
         &patterns,
         &seeds,
         args,
+        rule,
         Cost {
             runs: found.settings.len() * seeds.len() * exps.len(),
             runs_done_now: done_now.into_inner(),
@@ -1271,6 +1347,7 @@ fn write_results(
     patterns: &[Pattern],
     seeds: &[u64],
     args: &CalibrateArgs,
+    rule: Recommend,
     cost: Cost,
 ) -> Result<CalibrateReport, StudyError> {
     use crl_sensitivity::csv_field;
@@ -1322,25 +1399,48 @@ fn write_results(
     let recommended = found
         .recommended
         .map(|r| found.settings[r].setting.set.clone());
-    if let Some(set) = &recommended {
+    let unmet = found
+        .recommended
+        .map(|r| unmet_calibrate(found, patterns, r))
+        .unwrap_or_default();
+    if let (Some(set), Some(r)) = (&recommended, found.recommended) {
+        let cal = calibrate_idx(patterns);
+        let j = &found.settings[r];
         let mut prov = vec![
             "Preset `calibrated`: the recommended setting of a pattern-oriented calibration (cargo xtask calibrate;".to_string(),
             "docs/replication.md). Every value as in ref-2017 except the calibrated keys:".into(),
         ];
         prov.extend(set.iter().map(|s| format!("  {s}")));
         prov.push(format!(
-            "It meets every `calibrate` pattern at more than half of the seeds {:?}; its",
-            seeds
-        ));
-        prov.push(format!(
-            "{} design settings were judged; the region meeting them all has {}.",
+            "Setting {} ({}) of {} design settings, chosen as {}.",
+            r + 1,
+            j.setting.stage,
             found
                 .settings
                 .iter()
                 .filter(|j| j.setting.unit.is_some())
                 .count(),
+            rule.describe()
+        ));
+        prov.push(format!(
+            "It meets {} of {} calibrate patterns (a pattern is met when it holds at more than half of the seeds {:?});",
+            cal.len() - unmet.len(),
+            cal.len(),
+            seeds
+        ));
+        prov.push(format!(
+            "the region meeting them all has {} settings.",
             found.region.len()
         ));
+        if unmet.is_empty() {
+            prov.push("Calibrate patterns NOT met: none.".into());
+        } else {
+            prov.push("Calibrate patterns NOT met (fraction of seeds at which each holds):".into());
+            for k in cal.iter().copied().filter(|&k| !j.met(k)) {
+                prov.push(format!("  {} ({})", patterns[k].name, num(j.fraction[k])));
+            }
+        }
+        prov.push(format!("Seeds: {seeds:?}"));
         prov.extend(args.provenance.iter().cloned());
         let base = crl::config::PRESETS
             .iter()
@@ -1361,7 +1461,10 @@ fn write_results(
         dyad_runs: cost.dyad_runs,
         seconds: cost.seconds,
         region: found.region.len(),
+        recommend: rule,
         recommended,
+        recommended_setting: found.recommended.map(|r| r + 1),
+        recommended_unmet: unmet,
         patterns: patterns
             .iter()
             .enumerate()
@@ -1789,6 +1892,129 @@ mod tests {
             fraction: vec![1.0 / 3.0, 2.0 / 3.0],
         };
         assert!(!j.met(0) && j.met(1));
+    }
+
+    /// Three calibrate patterns and one validate pattern, judged on hand-made settings.
+    fn hand_made(fractions: &[[f64; 4]]) -> (Found, Vec<Pattern>) {
+        let patterns = parse_patterns(
+            "[[pattern]]\nname = \"a\"\nrole = \"calibrate\"\nsource = \"s\"\nwithin = { output = \"x/y/z\", interval = [0, 1] }\n\
+             [[pattern]]\nname = \"v\"\nrole = \"validate\"\nsource = \"s\"\nwithin = { output = \"x/y/z\", interval = [0, 1] }\n\
+             [[pattern]]\nname = \"b\"\nrole = \"calibrate\"\nsource = \"s\"\nwithin = { output = \"x/y/z\", interval = [0, 1] }\n\
+             [[pattern]]\nname = \"c\"\nrole = \"calibrate\"\nsource = \"s\"\nwithin = { output = \"x/y/z\", interval = [0, 1] }\n",
+            Path::new("t.toml"),
+        )
+        .unwrap();
+        // An anchor first, meeting everything: never recommended, as it is not a design setting.
+        let mut settings = vec![Judged {
+            setting: Setting {
+                stage: "anchor".into(),
+                anchor: Some("ref".into()),
+                unit: None,
+                values: vec![],
+                set: vec![],
+            },
+            fraction: vec![1.0; 4],
+        }];
+        for (i, f) in fractions.iter().enumerate() {
+            settings.push(Judged {
+                setting: Setting {
+                    stage: "design".into(),
+                    anchor: None,
+                    unit: Some(vec![i as f64 / 10.0]),
+                    values: vec![Value::Num(i as f64)],
+                    set: vec![format!("k={i}")],
+                },
+                fraction: f.to_vec(),
+            });
+        }
+        let cal = calibrate_idx(&patterns);
+        let region = (0..settings.len())
+            .filter(|&i| {
+                settings[i].setting.unit.is_some() && cal.iter().all(|&k| settings[i].met(k))
+            })
+            .collect();
+        (
+            Found {
+                settings,
+                region,
+                recommended: None,
+            },
+            patterns,
+        )
+    }
+
+    #[test]
+    fn most_patterns_takes_the_most_met_then_the_mean_fraction_then_the_index() {
+        let t = 2.0 / 3.0;
+        let o = 1.0 / 3.0;
+        // Fractions per pattern a, v (validate), b, c; setting index 0 is the anchor. Indices 2
+        // and 3 meet a and b (2 of 3); 2's mean calibrate fraction is (1 + 2/3 + 1/3) / 3 = 2/3,
+        // 3's (2/3 + 2/3 + 1/3) / 3 = 5/9: 2 wins. Index 4 meets only c; index 5 equals index 2
+        // (a tie: the lower index wins). The validate pattern never counts (3 holds it always).
+        let (found, patterns) = hand_made(&[
+            [0.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, t, o],
+            [t, 1.0, t, o],
+            [0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, t, o],
+        ]);
+        assert!(found.region.is_empty());
+        assert_eq!(recommended(&found, &patterns, Recommend::Region), None);
+        assert_eq!(
+            recommended(&found, &patterns, Recommend::MostPatterns),
+            Some(2)
+        );
+        assert_eq!(unmet_calibrate(&found, &patterns, 2), vec!["c".to_string()]);
+        assert_eq!(
+            unmet_calibrate(&found, &patterns, 4),
+            vec!["a".to_string(), "b".to_string()]
+        );
+        // The mean fraction decides between settings meeting as many: index 3 holds c at 1/2
+        // (still not met), (1 + 2/3 + 1/2) / 3 = 13/18 > 2/3, so it wins over index 2.
+        let (found, patterns) =
+            hand_made(&[[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, t, o], [1.0, 0.0, t, 0.5]]);
+        assert_eq!(
+            recommended(&found, &patterns, Recommend::MostPatterns),
+            Some(3)
+        );
+        // With a region, both rules choose in it.
+        let (found, patterns) = hand_made(&[[1.0, 0.0, t, o], [t, 0.0, t, t], [1.0, 0.0, 1.0, t]]);
+        assert_eq!(found.region, vec![2, 3]);
+        assert_eq!(
+            recommended(&found, &patterns, Recommend::MostPatterns),
+            Some(3)
+        );
+        assert_eq!(recommended(&found, &patterns, Recommend::Region), Some(3));
+        assert!(unmet_calibrate(&found, &patterns, 3).is_empty());
+        // No design setting at all: nothing to recommend.
+        let (found, patterns) = hand_made(&[]);
+        assert_eq!(
+            recommended(&found, &patterns, Recommend::MostPatterns),
+            None
+        );
+    }
+
+    #[test]
+    fn the_recommend_rule_is_read_from_the_search_file() {
+        let spec = |r: &str| -> Result<SpecFile, toml::de::Error> {
+            toml::from_str(&format!(
+                "[study]\nexperiments = [\"e.toml\"]\npatterns = \"p.toml\"\n{r}"
+            ))
+        };
+        assert_eq!(spec("").unwrap().study.recommend, None);
+        assert_eq!(
+            spec("recommend = \"most-patterns\"\n")
+                .unwrap()
+                .study
+                .recommend,
+            Some(Recommend::MostPatterns)
+        );
+        assert_eq!(
+            spec("recommend = \"region\"\n").unwrap().study.recommend,
+            Some(Recommend::Region)
+        );
+        let e = spec("recommend = \"best\"\n").unwrap_err().to_string();
+        assert!(e.contains("most-patterns") && e.contains("region"), "{e}");
     }
 
     #[test]
