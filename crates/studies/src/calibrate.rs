@@ -1069,9 +1069,13 @@ pub fn calibrate(
         factors: factors.clone(),
         anchors: anchors.clone(),
         patterns: patterns.clone(),
+        // Each experiment by its path as the search file gives it (relative to that file), so
+        // the plan, and a resume, do not depend on where the repository is checked out; the
+        // hash of its resolved configuration is what identifies it.
         experiments: exps
             .iter()
-            .map(|(p, n, h, _)| (p.clone(), n.clone(), h.clone()))
+            .zip(&st.experiments)
+            .map(|((_, n, h, _), e)| (PathBuf::from(e), n.clone(), h.clone()))
             .collect(),
     };
     let plan_text =
