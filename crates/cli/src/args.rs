@@ -67,8 +67,9 @@ pub struct RunArgs {
     /// Override any parameter by its dotted path, for example body.dt=0.001. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Run exactly the model of a preset: a shipped name (ref-2017, paper-linear) or a preset
-    /// file (.toml). Explicit keys that give its values otherwise are refused by name.
+    /// Run exactly the model of a preset: a shipped name (ref-2017, paper-linear), another name
+    /// of the experiment's experiments/presets/NAME.toml (calibrated), or a preset file (.toml).
+    /// Explicit keys that give its values otherwise are refused by name.
     #[arg(long, value_name = "NAME|FILE")]
     pub preset: Option<String>,
     /// Overwrite existing results in --out.

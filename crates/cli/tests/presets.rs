@@ -224,3 +224,40 @@ fn a_preset_by_name_by_file_and_by_set_runs_the_same_model_and_the_manifest_reco
     assert!(read(&merged, "rounds.csv") == read(&by_name, "rounds.csv"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_calibrated_preset_is_found_by_name_in_experiments_presets() {
+    let p = paper();
+    let o = crl(&["check", &p, "--print", "--preset", "calibrated"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t: toml::Table = stdout(&o).parse().unwrap();
+    // The file is the committed one: its values are in force, and it is recorded by its path.
+    let file: toml::Table =
+        std::fs::read_to_string(root().join("experiments/presets/calibrated.toml"))
+            .unwrap()
+            .parse()
+            .unwrap();
+    for (section, key) in [("reactive", "forward"), ("reactive", "combine")] {
+        assert_eq!(t[section][key], file[section][key], "{section}.{key}");
+    }
+    assert_eq!(
+        t["adaptive"]["actor-critic"]["eta"],
+        file["adaptive"]["actor-critic"]["eta"]
+    );
+    assert!(
+        t["reactive"]["preset"]
+            .as_str()
+            .unwrap()
+            .ends_with("experiments/presets/calibrated.toml")
+    );
+    // An unknown name lists the shipped names and the folder's, calibrated among them.
+    let o = crl(&["check", &p, "--preset", "calibrate"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("preset `calibrate`")
+            && e.contains("ref-2017, paper-linear, calibrated")
+            && e.contains("calibrate.toml"),
+        "{e}"
+    );
+}
