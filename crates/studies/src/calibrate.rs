@@ -482,9 +482,11 @@ pub struct Found {
     pub settings: Vec<Judged>,
     /// Indices of the design settings meeting every `calibrate` pattern.
     pub region: Vec<usize>,
-    /// The recommended setting: one of `region` as [`search`] gives it; the study then applies
-    /// the search file's [`Recommend`] rule.
+    /// The recommended setting, chosen by `rule`.
     pub recommended: Option<usize>,
+    /// The rule that chose it: [`Recommend::Region`] as [`search`] gives it; the study then
+    /// applies the search file's rule.
+    pub rule: Recommend,
 }
 
 fn calibrate_idx(patterns: &[Pattern]) -> Vec<usize> {
@@ -657,6 +659,7 @@ pub fn search(
         settings: judged,
         region,
         recommended,
+        rule: Recommend::Region,
     })
 }
 
@@ -1145,6 +1148,7 @@ pub fn calibrate(
     )?;
     let rule = st.recommend.unwrap_or_default();
     found.recommended = recommended(&found, &patterns, rule);
+    found.rule = rule;
     let dyads: u64 = exps.iter().map(|e| e.3).sum();
     let report = write_results(
         out,
@@ -1153,7 +1157,6 @@ pub fn calibrate(
         &patterns,
         &seeds,
         args,
-        rule,
         Cost {
             runs: found.settings.len() * seeds.len() * exps.len(),
             runs_done_now: done_now.into_inner(),
@@ -1351,7 +1354,6 @@ fn write_results(
     patterns: &[Pattern],
     seeds: &[u64],
     args: &CalibrateArgs,
-    rule: Recommend,
     cost: Cost,
 ) -> Result<CalibrateReport, StudyError> {
     use crl_sensitivity::csv_field;
@@ -1424,7 +1426,7 @@ fn write_results(
                 .iter()
                 .filter(|j| j.setting.unit.is_some())
                 .count(),
-            rule.describe()
+            found.rule.describe()
         ));
         prov.push(format!(
             "It meets {} of {} calibrate patterns (a pattern is met when it holds at more than half of the seeds {:?});",
@@ -1465,7 +1467,7 @@ fn write_results(
         dyad_runs: cost.dyad_runs,
         seconds: cost.seconds,
         region: found.region.len(),
-        recommend: rule,
+        recommend: found.rule,
         recommended,
         recommended_setting: found.recommended.map(|r| r + 1),
         recommended_unmet: unmet,
@@ -1942,6 +1944,7 @@ mod tests {
                 settings,
                 region,
                 recommended: None,
+                rule: Recommend::Region,
             },
             patterns,
         )
