@@ -188,7 +188,8 @@ pub struct StudyArgs {
     /// Override a parameter, KEY=VALUE (repeatable). For `sweep`, KEY=V1,V2,... sweeps it.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Run exactly the model of a preset: ref-2017, paper-linear, or a preset file (.toml).
+    /// Run exactly the model of a preset: ref-2017, paper-linear, another name of
+    /// experiments/presets/NAME.toml (calibrated), or a preset file (.toml).
     #[arg(long, value_name = "NAME|FILE")]
     pub preset: Option<String>,
     /// Overwrite existing results.
