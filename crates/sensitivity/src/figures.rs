@@ -7,6 +7,9 @@
 
 use std::path::Path;
 
+/// What drawing on an SVG area can fail with: plotters' own error over the SVG backend's I/O.
+type DrawError = plotters::drawing::DrawingAreaErrorKind<std::io::Error>;
+
 use plotters::prelude::*;
 
 use crate::SensitivityError;
@@ -15,10 +18,10 @@ use crate::estimate::{MorrisIndex, SobolIndex};
 const FIRST: RGBColor = RGBColor(31, 119, 180);
 const TOTAL: RGBColor = RGBColor(214, 39, 40);
 
-fn fig_err(path: &Path) -> impl Fn(String) -> SensitivityError + '_ {
-    move |message| SensitivityError::Figure {
+fn fig_err(path: &Path) -> impl Fn(DrawError) -> SensitivityError + '_ {
+    move |e| SensitivityError::Figure {
         path: path.display().to_string(),
-        message,
+        message: e.to_string(),
     }
 }
 
@@ -41,9 +44,9 @@ fn draw_morris(
     names: &[String],
     ix: &[MorrisIndex],
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let root = SVGBackend::new(path, (760, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let max = ix
         .iter()
         .flat_map(|m| [m.mu_star, m.sigma])
@@ -55,22 +58,19 @@ fn draw_morris(
         .margin(12)
         .x_label_area_size(46)
         .y_label_area_size(64)
-        .build_cartesian_2d(0f64..top, 0f64..top)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(0f64..top, 0f64..top)?;
     chart
         .configure_mesh()
         .x_desc("mu* (mean |elementary effect|, output units per unit range)")
         .y_desc("sigma (SD of the elementary effects)")
         .axis_desc_style(("sans-serif", 12))
         .label_style(("sans-serif", 11))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     chart
         .draw_series(LineSeries::new(
             [(0.0, 0.0), (top, top)],
             BLACK.mix(0.3).stroke_width(1),
-        ))
-        .map_err(|e| e.to_string())?
+        ))?
         .label("sigma = mu*")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK.mix(0.3)));
     chart
@@ -79,8 +79,7 @@ fn draw_morris(
             EmptyElement::at(p)
                 + Circle::new((0, 0), 4, FIRST.filled())
                 + Text::new(n.clone(), (6, -12), ("sans-serif", 11))
-        }))
-        .map_err(|e| e.to_string())?
+        }))?
         .label("factor")
         .legend(|(x, y)| Circle::new((x + 9, y), 4, FIRST.filled()));
     chart
@@ -89,9 +88,8 @@ fn draw_morris(
         .border_style(BLACK.mix(0.4))
         .background_style(WHITE.mix(0.9))
         .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .draw()?;
+    root.present()
 }
 
 /// The Sobol `S1` and `ST` bars of one output.
@@ -104,11 +102,16 @@ pub fn sobol_figure(
     draw_sobol(title, names, ix, path).map_err(fig_err(path))
 }
 
-fn draw_sobol(title: &str, names: &[String], ix: &[SobolIndex], path: &Path) -> Result<(), String> {
+fn draw_sobol(
+    title: &str,
+    names: &[String],
+    ix: &[SobolIndex],
+    path: &Path,
+) -> Result<(), DrawError> {
     let n = names.len().max(1);
     let width = (160 + 70 * n as u32).max(560);
     let root = SVGBackend::new(path, (width, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let hi = ix
         .iter()
         .flat_map(|s| [s.s1_hi, s.st_hi, s.s1, s.st])
@@ -124,8 +127,7 @@ fn draw_sobol(title: &str, names: &[String], ix: &[SobolIndex], path: &Path) -> 
         .margin(12)
         .x_label_area_size(60)
         .y_label_area_size(56)
-        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), lo..hi * 1.05)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), lo..hi * 1.05)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -141,15 +143,14 @@ fn draw_sobol(title: &str, names: &[String], ix: &[SobolIndex], path: &Path) -> 
         .y_desc("Sobol index (fraction of output variance), 95% bootstrap interval")
         .axis_desc_style(("sans-serif", 12))
         .label_style(("sans-serif", 10))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (which, color, off) in [(0usize, FIRST, -0.2f64), (1, TOTAL, 0.2)] {
         let bars = ix.iter().enumerate().map(|(i, s)| {
             let v = finite_or_zero(if which == 0 { s.s1 } else { s.st });
             let x = i as f64 + off;
             Rectangle::new([(x - 0.18, 0.0), (x + 0.18, v)], color.filled())
         });
-        let series = chart.draw_series(bars).map_err(|e| e.to_string())?;
+        let series = chart.draw_series(bars)?;
         series
             .label(if which == 0 {
                 "S1 (first order)"
@@ -157,17 +158,15 @@ fn draw_sobol(title: &str, names: &[String], ix: &[SobolIndex], path: &Path) -> 
                 "ST (total)"
             })
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
-        chart
-            .draw_series(ix.iter().enumerate().filter_map(|(i, s)| {
-                let (v, a, b) = if which == 0 {
-                    (s.s1, s.s1_lo, s.s1_hi)
-                } else {
-                    (s.st, s.st_lo, s.st_hi)
-                };
-                (v.is_finite() && a.is_finite() && b.is_finite())
-                    .then(|| ErrorBar::new_vertical(i as f64 + off, a, v, b, BLACK.filled(), 6))
-            }))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(ix.iter().enumerate().filter_map(|(i, s)| {
+            let (v, a, b) = if which == 0 {
+                (s.s1, s.s1_lo, s.s1_hi)
+            } else {
+                (s.st, s.st_lo, s.st_hi)
+            };
+            (v.is_finite() && a.is_finite() && b.is_finite())
+                .then(|| ErrorBar::new_vertical(i as f64 + off, a, v, b, BLACK.filled(), 6))
+        }))?;
     }
     chart
         .configure_series_labels()
@@ -175,9 +174,8 @@ fn draw_sobol(title: &str, names: &[String], ix: &[SobolIndex], path: &Path) -> 
         .border_style(BLACK.mix(0.4))
         .background_style(WHITE.mix(0.9))
         .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .draw()?;
+    root.present()
 }
 
 #[cfg(test)]

@@ -4,6 +4,9 @@
 
 use std::path::Path;
 
+/// What drawing on an SVG area can fail with: plotters' own error over the SVG backend's I/O.
+type DrawError = plotters::drawing::DrawingAreaErrorKind<std::io::Error>;
+
 use crl::config::Model;
 use crl::summary::{ConditionSummary, Summary, SummaryModel, TestEntry};
 use crl_game::Mode;
@@ -113,7 +116,7 @@ fn bar_panel(
     ymax: f64,
     bars: &[Bar],
     marks: &[Mark],
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let n = bars.len().max(1);
     let ymax = marks.iter().map(|m| m.y + 0.12 * ymax).fold(ymax, f64::max);
     let mut chart = ChartBuilder::on(area)
@@ -121,8 +124,7 @@ fn bar_panel(
         .margin(8)
         .x_label_area_size(46)
         .y_label_area_size(58)
-        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0f64..ymax)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0f64..ymax)?;
     let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
     chart
         .configure_mesh()
@@ -140,8 +142,7 @@ fn bar_panel(
         .y_desc(y_desc)
         .axis_desc_style(("sans-serif", 12))
         .label_style(("sans-serif", 11))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (i, b) in bars.iter().enumerate() {
         let x = i as f64;
         let m = if b.value.mean.is_finite() {
@@ -149,44 +150,36 @@ fn bar_panel(
         } else {
             0.0
         };
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(x - 0.35, 0.0), (x + 0.35, m)],
-                b.color.filled(),
-            )))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x - 0.35, 0.0), (x + 0.35, m)],
+            b.color.filled(),
+        )))?;
         if b.value.se.is_finite() && b.value.n > 0 {
-            chart
-                .draw_series(std::iter::once(ErrorBar::new_vertical(
-                    x,
-                    m - b.value.se,
-                    m,
-                    m + b.value.se,
-                    BLACK.stroke_width(1),
-                    8,
-                )))
-                .map_err(|e| e.to_string())?;
+            chart.draw_series(std::iter::once(ErrorBar::new_vertical(
+                x,
+                m - b.value.se,
+                m,
+                m + b.value.se,
+                BLACK.stroke_width(1),
+                8,
+            )))?;
         }
     }
     let tick = 0.02 * ymax;
     for m in marks {
         let (a, b) = (m.bars.0 as f64, m.bars.1 as f64);
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(a, m.y - tick), (a, m.y), (b, m.y), (b, m.y - tick)],
-                BLACK.stroke_width(1),
-            )))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(std::iter::once(Text::new(
-                m.stars.to_string(),
-                (
-                    (a + b) / 2.0 - 0.04 * m.stars.len() as f64,
-                    m.y + 2.2 * tick, // text hangs below its anchor: one text height up
-                ),
-                ("sans-serif", 12),
-            )))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(a, m.y - tick), (a, m.y), (b, m.y), (b, m.y - tick)],
+            BLACK.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            m.stars.to_string(),
+            (
+                (a + b) / 2.0 - 0.04 * m.stars.len() as f64,
+                m.y + 2.2 * tick, // text hangs below its anchor: one text height up
+            ),
+            ("sans-serif", 12),
+        )))?;
     }
     Ok(())
 }
@@ -278,17 +271,15 @@ pub fn significance_marks(
 fn legend(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     items: &[(&str, RGBColor)],
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let mut x = 20;
     for (label, color) in items {
-        area.draw(&Rectangle::new([(x, 8), (x + 14, 22)], color.filled()))
-            .map_err(|e| e.to_string())?;
+        area.draw(&Rectangle::new([(x, 8), (x + 14, 22)], color.filled()))?;
         area.draw(&Text::new(
             label.to_string(),
             (x + 20, 9),
             ("sans-serif", 13),
-        ))
-        .map_err(|e| e.to_string())?;
+        ))?;
         x += 30 + 8 * label.len() as i32;
     }
     Ok(())
@@ -484,15 +475,14 @@ pub fn sweep_figure(
     let draw = |area: &DrawingArea<SVGBackend<'_>, Shift>,
                 metric: Metric,
                 caption: &str|
-     -> Result<(), String> {
+     -> Result<(), DrawError> {
         let (y_desc, ymax) = metric_axis(metric);
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", 16))
             .margin(10)
             .x_label_area_size(44)
             .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, 0f64..ymax)
-            .map_err(|e| e.to_string())?;
+            .build_cartesian_2d(x0..x1, 0f64..ymax)?;
         chart
             .configure_mesh()
             .max_light_lines(0)
@@ -508,8 +498,7 @@ pub fn sweep_figure(
             .y_desc(y_desc)
             .axis_desc_style(("sans-serif", 12))
             .label_style(("sans-serif", 11))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
         for (k, (name, idx)) in lines.iter().enumerate() {
             let color = if lines.len() == 1 {
                 MODEL_DYNAMIC
@@ -534,38 +523,32 @@ pub fn sweep_figure(
                 .draw_series(LineSeries::new(
                     pts.iter().map(|(x, m)| (*x, m.mean)),
                     color.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
+                ))?
                 .label(label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
-            chart
-                .draw_series(pts.iter().map(|(x, m)| {
-                    ErrorBar::new_vertical(
-                        *x,
-                        m.mean - m.se,
-                        m.mean,
-                        m.mean + m.se,
-                        BLACK.stroke_width(1),
-                        8,
-                    )
-                }))
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series(
-                    pts.iter()
-                        .map(|(x, m)| Circle::new((*x, m.mean), 4, color.filled())),
+            chart.draw_series(pts.iter().map(|(x, m)| {
+                ErrorBar::new_vertical(
+                    *x,
+                    m.mean - m.se,
+                    m.mean,
+                    m.mean + m.se,
+                    BLACK.stroke_width(1),
+                    8,
                 )
-                .map_err(|e| e.to_string())?;
+            }))?;
+            chart.draw_series(
+                pts.iter()
+                    .map(|(x, m)| Circle::new((*x, m.mean), 4, color.filled())),
+            )?;
         }
         if metric == Metric::AdaptiveReliance {
             chart
                 .draw_series(LineSeries::new(
                     [(x0, 2.0 / 3.0), (x1, 2.0 / 3.0)],
                     BLACK.mix(0.4).stroke_width(1),
-                ))
-                .map_err(|e| e.to_string())?
+                ))?
                 .label("2/3: a fresh learner")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
         }
@@ -575,8 +558,7 @@ pub fn sweep_figure(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
         Ok(())
     };
     draw(
