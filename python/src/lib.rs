@@ -1,0 +1,14 @@
+//! The `crl._crl` extension module behind the `crl` Python package (`python/crl/`).
+//!
+//! The Rust side keeps the physics, the reactive layer and the loop; Python sees runs, results,
+//! learners and environments. Each area has its own module here and registers its own functions
+//! and classes in [`_crl`].
+
+use pyo3::prelude::*;
+
+/// The extension module `crl._crl`.
+#[pymodule]
+fn _crl(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
