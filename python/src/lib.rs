@@ -6,9 +6,13 @@
 
 use pyo3::prelude::*;
 
+mod api;
+mod learners;
+
 /// The extension module `crl._crl`.
 #[pymodule]
 fn _crl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    api::register(m)?;
     Ok(())
 }

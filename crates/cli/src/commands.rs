@@ -22,6 +22,17 @@ pub fn preset_first(preset: Option<&str>, set: &[String]) -> Vec<String> {
 
 /// `crl run`: run an experiment file into `--out`.
 pub fn run(a: &RunArgs, registry: &Registry) -> Result<(), CliError> {
+    let summary = run_summary(a, registry)?;
+    say(&format!(
+        "{}results in {}\n",
+        summary.table(),
+        a.out.display()
+    ))
+}
+
+/// What `crl run` does, returning the summary instead of printing it (the Python package's
+/// `crl.run` calls this).
+pub fn run_summary(a: &RunArgs, registry: &Registry) -> Result<crl::summary::Summary, CliError> {
     let config = &a.config;
     let set = preset_first(a.preset.as_deref(), &a.set);
     let mut exp = Experiment::load(config, &set)?;
@@ -82,11 +93,7 @@ pub fn run(a: &RunArgs, registry: &Registry) -> Result<(), CliError> {
             out.display()
         );
     }
-    say(&format!(
-        "{}results in {}\n",
-        summary.table(),
-        out.display()
-    ))
+    Ok(summary)
 }
 
 /// One `--record CONDITION:DYAD`, checked against the experiment.
