@@ -1,4 +1,5 @@
-//! A binary of your own: the whole `crl` command line with one more learner registered.
+//! A binary of your own: the whole `crl` command line with one more learner and one more model
+//! registered.
 //!
 //! ```text
 //! cargo run --release --example custom_learner -- check experiments/win-stay-lose-shift.toml
@@ -15,11 +16,15 @@ use std::process::ExitCode;
 
 use crl::Registry;
 use crl::conformance::{ConformanceError, check_registered};
+use crl::registry::{AgentSpec, LearnerChoice};
 use crl_adaptive::{Action, Learner, SimRng, State, Transition, sample};
 use serde::Deserialize;
 
 /// The name the experiment files use.
 pub const NAME: &str = "win-stay-lose-shift";
+
+/// A variant of the model the experiment files may name: CRL with the inhibitor bridge off.
+pub const UNBRIDGED: &str = "crl-unbridged";
 
 /// `[adaptive.params.win-stay-lose-shift]`: every key optional (`Default` and
 /// `#[serde(default)]`), any other key refused (`deny_unknown_fields`).
@@ -82,6 +87,17 @@ pub fn registry() -> Result<Registry, ConformanceError> {
         Ok(Box::new(WinStayLoseShift { params, last: None }))
     });
     check_registered(&registry, NAME)?;
+    // A model is its parts by name: CRL's reactive controller, learner and launch rule, and no
+    // bridge, so the adaptive choice never reaches the wheels (`model = "crl-unbridged"`).
+    registry.register_model(
+        UNBRIDGED,
+        AgentSpec::new(
+            "braitenberg",
+            LearnerChoice::Configured,
+            "none",
+            "from-start",
+        ),
+    );
     Ok(registry)
 }
 

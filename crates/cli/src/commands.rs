@@ -253,11 +253,38 @@ pub fn check_learners(
             source: Box::new(source),
         });
     }
-    for c in &exp.conditions {
-        crl::sim::build_agents(exp, c, registry).map_err(|e| CliError::Agents {
-            file: config.to_owned(),
-            condition: c.name.clone(),
-            message: e.to_string(),
+    for (i, c) in exp.conditions.iter().enumerate() {
+        crl::compose::build_agents(exp, c, registry).map_err(|e| {
+            // An unregistered model or part is located at the key that names it: the
+            // condition's own `reactive`, `bridge` or `launch`, else its `model`.
+            let key = match &e {
+                crl::compose::ComposeError::Part(crl::registry::RegistryError::UnknownPart {
+                    kind,
+                    ..
+                }) => match *kind {
+                    "controller" if c.reactive.is_some() => Some("reactive"),
+                    "bridge" if c.bridge.is_some() => Some("bridge"),
+                    "launch rule" if c.launch.is_some() => Some("launch"),
+                    _ => Some("model"),
+                },
+                _ => None,
+            };
+            let at = key
+                .and_then(|k| {
+                    let text = std::fs::read(config).ok()?;
+                    crl::config::locate(
+                        &String::from_utf8_lossy(&text),
+                        &format!("condition[{i}] ({}).{k}", c.name),
+                    )
+                })
+                .map(|(l, col)| format!(":{l}:{col}"))
+                .unwrap_or_default();
+            CliError::Agents {
+                file: config.to_owned(),
+                at,
+                condition: c.name.clone(),
+                message: e.to_string(),
+            }
         })?;
     }
     Ok(())

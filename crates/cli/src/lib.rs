@@ -66,10 +66,12 @@ pub enum CliError {
         source: Box<crl::registry::ParamsError>,
     },
     /// The agents of a condition could not be built (an unknown learner, say).
-    #[error("{}: condition `{condition}`: {message}", file.display())]
+    #[error("{}{at}: condition `{condition}`: {message}", file.display())]
     Agents {
         /// The experiment file.
         file: std::path::PathBuf,
+        /// `:LINE:COLUMN` of the key naming an unregistered model or part, if found.
+        at: String,
         /// The condition.
         condition: String,
         /// The registry's message.

@@ -168,3 +168,64 @@ fn the_guide_shows_the_example_binary_whole() {
         "docs/extending.md must hold examples/custom_learner.rs from its first `use` on"
     );
 }
+
+/// An experiment file of one condition: `model` and the part keys as given.
+fn model_file(dir: &Path, name: &str, keys: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let f = dir.join(name);
+    std::fs::write(
+        &f,
+        format!(
+            "[experiment]\nname = \"variant\"\nseed = 3\n\n[[condition]]\nname = \"c\"\n{keys}\npayoff = {{ high = 4, low = 1 }}\nrounds = 20\ndyads = 4\n"
+        ),
+    )
+    .unwrap();
+    f
+}
+
+#[test]
+fn a_registered_model_is_named_by_the_file_and_is_its_parts() {
+    let dir = tmp("models");
+    let named = model_file(&dir, "named.toml", "model = \"crl-unbridged\"");
+    let parts = model_file(&dir, "parts.toml", "model = \"crl\"\nbridge = \"none\"");
+    let n = named.to_str().unwrap();
+    // The plain `crl` does not know the model: located at the key, the registered names listed.
+    let e = dispatch(cli(&["check", n]).command, &crl::Registry::builtin()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{n}:7:1: condition `c`: unknown model `crl-unbridged`; registered: adaptive-only, crl, reactive-only, td-learning"
+        )
+    );
+    // An unknown part named by the condition is located at its own key.
+    let bad = model_file(&dir, "bad.toml", "model = \"crl\"\nlaunch = \"catapult\"");
+    let e = dispatch(
+        cli(&["check", bad.to_str().unwrap()]).command,
+        &crl::Registry::builtin(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().ends_with(
+            ":8:1: condition `c`: unknown launch rule `catapult`; registered: aim-at-choice, from-start"
+        ),
+        "{e}"
+    );
+    // The example's binary runs it, and it plays as CRL with its bridge named off in the file:
+    // the same rounds, bit for bit.
+    let registry = example::registry().unwrap();
+    let run = |file: &Path, out: &Path| {
+        let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+        let args = ["run", f, "--out", o, "--quiet", "--threads", "1"];
+        dispatch(cli(&args).command, &registry).unwrap();
+        std::fs::read(out.join("rounds.csv")).unwrap()
+    };
+    let by_name = run(&named, &dir.join("out-named"));
+    let by_parts = run(&parts, &dir.join("out-parts"));
+    let crl = run(
+        &model_file(&dir, "crl.toml", "model = \"crl\""),
+        &dir.join("out-crl"),
+    );
+    assert_eq!(by_name, by_parts);
+    assert_ne!(by_name, crl, "the bridge changes the play");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -11,7 +11,9 @@ use crl_sim::{Agent, World};
 use glam::DVec2;
 
 use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment};
-use crate::registry::{ControllerContext, LearnerChoice, LearnerContext, Registry, RegistryError};
+use crate::registry::{
+    AgentSpec, ControllerContext, LearnerChoice, LearnerContext, Registry, RegistryError,
+};
 
 /// Why a condition's agents could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -91,6 +93,23 @@ pub fn world(exp: &Experiment, cond: &ConditionSection) -> World {
     }
 }
 
+/// The parts of a condition's agents: its model's [`AgentSpec`] from the registry, with the
+/// parts the condition names itself (`reactive`, `bridge`, `launch`) in place of the model's,
+/// each checked to be registered.
+pub fn resolve(cond: &ConditionSection, registry: &Registry) -> Result<AgentSpec, RegistryError> {
+    let mut spec = registry.model(cond.model.as_str())?.clone();
+    let over = |part: &mut String, given: &Option<String>| {
+        if let Some(name) = given {
+            part.clone_from(name);
+        }
+    };
+    over(&mut spec.controller, &cond.reactive);
+    over(&mut spec.bridge, &cond.bridge);
+    over(&mut spec.launch, &cond.launch);
+    registry.check_parts(&spec)?;
+    Ok(spec)
+}
+
 /// Build the two agents of a condition's model: the model's [`AgentSpec`] from the registry,
 /// each part built by its name, so an ablation is a registered value, not a branch here or in
 /// the loop.
@@ -99,7 +118,7 @@ pub fn build_agents(
     cond: &ConditionSection,
     registry: &Registry,
 ) -> Result<[Agent; 2], ComposeError> {
-    let spec = registry.model(cond.model.as_str())?;
+    let spec = resolve(cond, registry)?;
     let names = exp.learners_for(cond);
     let mk = |player: usize| -> Result<Agent, ComposeError> {
         let cx = ControllerContext {
@@ -136,7 +155,6 @@ pub fn build_agents(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::registry::AgentSpec;
     use crl_inhibitor::Inhibitor;
     use crl_reactive::Controller;
     use crl_sim::Launch;
@@ -209,6 +227,44 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "unknown controller `wobbly`; registered: braitenberg, forward-only"
+        );
+    }
+
+    #[test]
+    fn a_condition_names_its_parts_in_place_of_its_models() {
+        let reg = Registry::builtin();
+        let mut exp = experiment("td-learning");
+        let cond = &mut exp.conditions[0];
+        assert_eq!(
+            resolve(cond, &reg).unwrap(),
+            AgentSpec::new(
+                "forward-only",
+                LearnerChoice::Configured,
+                "paper",
+                "aim-at-choice"
+            )
+        );
+        cond.reactive = Some("braitenberg".into());
+        cond.bridge = Some("none".into());
+        cond.launch = Some("from-start".into());
+        assert_eq!(
+            resolve(cond, &reg).unwrap(),
+            AgentSpec::new(
+                "braitenberg",
+                LearnerChoice::Configured,
+                "none",
+                "from-start"
+            )
+        );
+        cond.bridge = Some("loose".into());
+        assert_eq!(
+            resolve(cond, &reg).unwrap_err().to_string(),
+            "unknown bridge `loose`; registered: none, paper"
+        );
+        cond.model = crate::config::Model::new("mine");
+        assert_eq!(
+            resolve(cond, &reg).unwrap_err().to_string(),
+            "unknown model `mine`; registered: adaptive-only, crl, reactive-only, td-learning"
         );
     }
 }

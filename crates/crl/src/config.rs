@@ -591,36 +591,55 @@ impl Default for RoundsSection {
     }
 }
 
-/// The model a condition runs (the paper's 2 x 2 design and ablation).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Model {
-    /// Both layers, dynamic.
-    Crl,
-    /// Adaptive layer alone, ballistic.
-    TdLearning,
-    /// Dynamic, adaptive layer off.
-    ReactiveOnly,
-    /// Dynamic arena, reactive layer off.
-    AdaptiveOnly,
-}
+/// The model a condition runs: a name resolved through the registry
+/// ([`crate::registry::Registry::model`]), checked by `crl check` and `crl run` before any work.
+/// The built-ins are the paper's 2 x 2 design and its ablation: [`Model::CRL`] (both layers,
+/// dynamic), [`Model::TD_LEARNING`] (adaptive layer alone, ballistic), [`Model::REACTIVE_ONLY`]
+/// (dynamic, adaptive layer off) and [`Model::ADAPTIVE_ONLY`] (dynamic arena, reactive layer
+/// off); a user's binary registers more (`crl_cli::main_with`).
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Model(String);
 
 impl Model {
-    /// The condition's mode.
-    pub fn mode(self) -> Mode {
-        match self {
-            Model::TdLearning => Mode::Ballistic,
-            _ => Mode::Dynamic,
+    /// Full CRL: both layers, dynamic.
+    pub const CRL: &'static str = "crl";
+    /// The adaptive layer alone, ballistic (the paper's TD-learning condition).
+    pub const TD_LEARNING: &'static str = "td-learning";
+    /// The ablation with the adaptive layer off, dynamic.
+    pub const REACTIVE_ONLY: &'static str = "reactive-only";
+    /// The ablation with the reactive layer off, in the dynamic arena.
+    pub const ADAPTIVE_ONLY: &'static str = "adaptive-only";
+
+    /// The model registered under `name`.
+    pub fn new(name: impl Into<String>) -> Self {
+        Self(name.into())
+    }
+    /// The mode of a built-in model (`td-learning` is ballistic, the others dynamic); `None` for
+    /// a model the file's registry adds, whose condition says its mode (`mode = ...`, default
+    /// dynamic).
+    pub fn builtin_mode(&self) -> Option<Mode> {
+        match self.0.as_str() {
+            Self::TD_LEARNING => Some(Mode::Ballistic),
+            Self::CRL | Self::REACTIVE_ONLY | Self::ADAPTIVE_ONLY => Some(Mode::Dynamic),
+            _ => None,
         }
     }
-    /// Name as written in outputs.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Model::Crl => "crl",
-            Model::TdLearning => "td-learning",
-            Model::ReactiveOnly => "reactive-only",
-            Model::AdaptiveOnly => "adaptive-only",
-        }
+    /// Name as written in the file and in outputs.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl PartialEq<&str> for Model {
+    fn eq(&self, other: &&str) -> bool {
+        self.0 == *other
     }
 }
 
@@ -630,8 +649,21 @@ impl Model {
 pub struct ConditionSection {
     /// Unique name, for example `high-dynamic`.
     pub name: String,
-    /// The model.
+    /// The model, by its registered name.
     pub model: Model,
+    /// The reactive controller, by its registered name, instead of the model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reactive: Option<String>,
+    /// The inhibitor bridge, by its registered name, instead of the model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bridge: Option<String>,
+    /// The launch rule, by its registered name, instead of the model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub launch: Option<String>,
+    /// The mode written in outputs and used to pair ballistic with dynamic conditions: a
+    /// built-in model's own (and only that), a registered model's as given (default dynamic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<Mode>,
     /// Spot payoffs.
     pub payoff: Payoffs,
     /// Counted rounds per dyad.
@@ -652,6 +684,16 @@ pub struct ConditionSection {
     /// The human condition this one is compared with (`human-high-dynamic`, ...), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub human: Option<String>,
+}
+
+impl ConditionSection {
+    /// The condition's mode: its built-in model's, else its `mode` key's, else dynamic.
+    pub fn mode(&self) -> Mode {
+        self.model
+            .builtin_mode()
+            .or(self.mode)
+            .unwrap_or(Mode::Dynamic)
+    }
 }
 
 /// `[humans]`: where the human benchmark comes from.
@@ -973,6 +1015,19 @@ impl Experiment {
             }
             if c.dyads == 0 {
                 v.fail(&key("dyads"), "0".into(), "at least 1 dyad");
+            }
+            if let (Some(m), Some(given)) = (c.model.builtin_mode(), c.mode)
+                && m != given
+            {
+                v.fail(
+                    &key("mode"),
+                    format!("{:?}", given.as_str()),
+                    &format!(
+                        "`{}` is a built-in model of mode {}: leave `mode` out",
+                        c.model,
+                        m.as_str()
+                    ),
+                );
             }
             if let Some(b) = &c.baseline
                 && (b == &c.name || !names.contains(b.as_str()))
@@ -1759,7 +1814,8 @@ fn schema_at<'a>(schema: &'a toml::Value, path: &[&str]) -> Option<&'a toml::Val
 }
 
 /// The keys `--set` may name: the default-filled document, plus the optional keys a file may
-/// leave out (a condition's `human`, `baseline` and `learners`, `[humans].table`), each with a
+/// leave out (a condition's `human`, `baseline`, `learners`, `reactive`, `bridge`, `launch` and
+/// `mode`, `[humans].table`), each with a
 /// value of its type.
 fn schema_of(mut doc: toml::Value) -> toml::Value {
     let text = || toml::Value::String(String::new());
@@ -1772,6 +1828,9 @@ fn schema_of(mut doc: toml::Value) -> toml::Value {
             for c in conds.iter_mut().filter_map(toml::Value::as_table_mut) {
                 c.entry("human").or_insert_with(text);
                 c.entry("baseline").or_insert_with(text);
+                for part in ["reactive", "bridge", "launch", "mode"] {
+                    c.entry(part).or_insert_with(text);
+                }
                 c.entry("learners").or_insert_with(|| learners.clone());
             }
         }
@@ -2059,7 +2118,7 @@ dyads = 50
             }
         );
         assert_eq!(e.max_steps(), 2400);
-        assert_eq!(e.conditions[0].model.mode(), Mode::Dynamic);
+        assert_eq!(e.conditions[0].mode(), Mode::Dynamic);
     }
 
     #[test]
@@ -2116,6 +2175,33 @@ dyads = 50
         // A --set value has no line.
         let err = load(MIN, &["body.dt=-1"]).unwrap_err().to_string();
         assert!(err.starts_with("test.toml: `body.dt`"), "{err}");
+    }
+
+    #[test]
+    fn a_model_is_a_name_and_its_mode_a_label_only_a_registered_model_sets() {
+        let file = |keys: &str| {
+            format!(
+                "[[condition]]\nname = \"c\"\n{keys}\npayoff = {{ high = 4, low = 1 }}\nrounds = 3\ndyads = 1\n"
+            )
+        };
+        let load = |keys: &str| Experiment::from_str_at(&file(keys), Path::new("t.toml"), &[]);
+        let e = load("model = \"td-learning\"").unwrap();
+        assert_eq!(e.conditions[0].mode(), Mode::Ballistic);
+        // The resolved file spells a built-in name as written, and no part or mode key.
+        assert!(e.to_toml().contains("model = \"td-learning\"\n"));
+        assert!(!e.to_toml().contains("mode ="));
+        let e = load("model = \"mine\"").unwrap();
+        assert_eq!(e.conditions[0].mode(), Mode::Dynamic);
+        let e = load("model = \"mine\"\nmode = \"ballistic\"\nbridge = \"none\"").unwrap();
+        assert_eq!(e.conditions[0].mode(), Mode::Ballistic);
+        assert_eq!(e.conditions[0].bridge.as_deref(), Some("none"));
+        let err = load("model = \"crl\"\nmode = \"ballistic\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("t.toml:4:1:") && err.contains("leave `mode` out"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -2567,7 +2653,7 @@ dyads = 50
             ),
             (
                 "condition.0.speed=1",
-                "allowed here: baseline, dyads, human",
+                "allowed here: baseline, bridge, dyads, human, launch, learners, mode, model",
             ),
         ] {
             let err = load(MIN, &[set]).unwrap_err().to_string();

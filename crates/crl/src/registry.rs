@@ -138,7 +138,8 @@ pub struct AgentSpec {
 }
 
 impl AgentSpec {
-    fn new(controller: &str, learner: LearnerChoice, bridge: &str, launch: &str) -> Self {
+    /// The spec of the parts named, each by its registered name.
+    pub fn new(controller: &str, learner: LearnerChoice, bridge: &str, launch: &str) -> Self {
         Self {
             controller: controller.to_owned(),
             learner,
@@ -368,6 +369,20 @@ impl Registry {
     /// The parts of the model `name`.
     pub fn model(&self, name: &str) -> Result<&AgentSpec, RegistryError> {
         part(&self.models, "model", name)
+    }
+
+    /// Whether every part `spec` names is registered (the controller, the bridge, the launch
+    /// rule), or the error naming the first that is not and what is.
+    pub fn check_parts(&self, spec: &AgentSpec) -> Result<(), RegistryError> {
+        part(&self.controllers, "controller", &spec.controller)?;
+        part(&self.bridges, "bridge", &spec.bridge)?;
+        part(&self.launches, "launch rule", &spec.launch)?;
+        Ok(())
+    }
+
+    /// The registered model names, sorted.
+    pub fn model_names(&self) -> Vec<&str> {
+        self.models.keys().map(String::as_str).collect()
     }
 
     /// Build the controller `name`.

@@ -18,7 +18,7 @@ use crate::config::{ConditionSection, Model};
 use crate::score::ConditionAccumulator;
 
 /// Whose play a condition summarises: one of the model's configurations, or the humans.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum SummaryModel {
     /// A model condition.
     Model(Model),
@@ -28,7 +28,7 @@ pub enum SummaryModel {
 
 impl SummaryModel {
     /// The name as written in outputs (`crl`, ..., `human`).
-    pub fn as_str(self) -> &'static str {
+    pub fn as_str(&self) -> &str {
         match self {
             SummaryModel::Model(m) => m.as_str(),
             SummaryModel::Human => "human",
@@ -343,9 +343,7 @@ impl Summary {
         }
         for (i, a) in conds.iter().enumerate() {
             for (j, b) in conds.iter().enumerate() {
-                if a.payoff == b.payoff
-                    && a.model.mode() == Mode::Ballistic
-                    && b.model.mode() == Mode::Dynamic
+                if a.payoff == b.payoff && a.mode() == Mode::Ballistic && b.mode() == Mode::Dynamic
                 {
                     self.add_mann_whitney((&a.name, &accs[i]), (&b.name, &accs[j]), &Sample::ALL);
                 }
@@ -641,7 +639,7 @@ mod tests {
 
     #[test]
     fn vocabularies_are_written_as_before() {
-        let v = serde_json::to_value(SummaryModel::Model(Model::TdLearning)).unwrap();
+        let v = serde_json::to_value(SummaryModel::Model(Model::new(Model::TD_LEARNING))).unwrap();
         assert_eq!(v, "td-learning");
         assert_eq!(serde_json::to_value(SummaryModel::Human).unwrap(), "human");
         assert_eq!(serde_json::to_value(Mode::Ballistic).unwrap(), "ballistic");

@@ -187,13 +187,13 @@ fn ballistic_condition_is_the_matrix_game() {
 #[test]
 fn reactive_only_never_uses_the_adaptive_layer_and_adaptive_only_never_swerves() {
     let mut exp = paper();
-    exp.conditions[1].model = Model::ReactiveOnly;
+    exp.conditions[1].model = Model::new(Model::REACTIVE_ONLY);
     exp.conditions[1].dyads = 5;
     let c = exp.conditions[1].clone();
     let (m, _) = crl::run::condition_metrics(&exp, &c, &Registry::builtin()).unwrap();
     assert_eq!(m.adaptive_reliance.mean, 0.0);
     let mut exp = paper();
-    exp.conditions[1].model = Model::AdaptiveOnly;
+    exp.conditions[1].model = Model::new(Model::ADAPTIVE_ONLY);
     let c = exp.conditions[1].clone();
     let world = world(&exp, &c);
     let agents = build_agents(&exp, &c, &Registry::builtin()).unwrap();

@@ -65,7 +65,7 @@ fn dyads_csv_carries_each_conditions_factors_and_the_seed_in_halves() {
             .find(|c| c.name == d.condition)
             .unwrap();
         assert_eq!(d.model, c.model.as_str());
-        assert_eq!(d.mode, c.model.mode().as_str());
+        assert_eq!(d.mode, c.mode().as_str());
         assert_eq!((d.payoff_high, d.payoff_low), (c.payoff.high, c.payoff.low));
         assert_eq!(
             [d.learner_1.as_ref(), d.learner_2.as_ref()],

@@ -386,13 +386,13 @@ pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
 /// ablations.
 pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
     let models = [
-        (Model::Crl, "full CRL", MODEL_DYNAMIC),
+        (Model::CRL, "full CRL", MODEL_DYNAMIC),
         (
-            Model::ReactiveOnly,
+            Model::REACTIVE_ONLY,
             "reactive layer only",
             RGBColor(44, 160, 44),
         ),
-        (Model::AdaptiveOnly, "adaptive layer only", MODEL_BALLISTIC),
+        (Model::ADAPTIVE_ONLY, "adaptive layer only", MODEL_BALLISTIC),
     ];
     stakes_grid(
         path,
@@ -413,7 +413,7 @@ pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
                 .iter()
                 .filter_map(|(m, label, color)| {
                     find(s, |c| {
-                        c.payoff.high == high && c.model == SummaryModel::Model(*m)
+                        c.payoff.high == high && c.model == SummaryModel::Model(Model::new(*m))
                     })
                     .map(|c| Bar {
                         label: label.to_string(),
@@ -1087,7 +1087,7 @@ mod tests {
             series: series.map(str::to_string),
             summary: ConditionSummary {
                 name: "c".into(),
-                model: SummaryModel::Model(Model::Crl),
+                model: SummaryModel::Model(Model::new(Model::CRL)),
                 mode: Mode::Dynamic,
                 learners: vec![],
                 payoff: crl::summary::PayoffJson {

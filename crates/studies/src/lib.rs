@@ -154,7 +154,7 @@ pub fn paper(
     let dynamic = exp
         .conditions
         .iter()
-        .find(|c| c.model.mode() == crl_game::Mode::Dynamic)
+        .find(|c| c.mode() == crl_game::Mode::Dynamic)
         .map(|c| c.name.clone());
     if let Some(d) = &dynamic {
         ro.record.push((d.clone(), 0));

@@ -240,9 +240,11 @@ pub fn write_humans(
 impl ConditionSummary {
     /// The summary entry of a model condition.
     pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
-        let learners = match c.model {
-            crate::config::Model::ReactiveOnly => vec!["none".to_string(), "none".to_string()],
-            _ => learners.to_vec(),
+        // The built-in ablation without the adaptive layer plays no learner.
+        let learners = if c.model == crate::config::Model::REACTIVE_ONLY {
+            vec!["none".to_string(), "none".to_string()]
+        } else {
+            learners.to_vec()
         };
         let payoff = PayoffJson {
             high: c.payoff.high,
@@ -250,8 +252,8 @@ impl ConditionSummary {
         };
         Self::from_acc(
             c.name.clone(),
-            crate::summary::SummaryModel::Model(c.model),
-            c.model.mode(),
+            crate::summary::SummaryModel::Model(c.model.clone()),
+            c.mode(),
             learners,
             payoff,
             c.rounds,

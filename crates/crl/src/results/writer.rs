@@ -171,7 +171,7 @@ impl Writers {
                 dyad: d.dyad,
                 game_id: "".into(),
                 model: cond.model.as_str().into(),
-                mode: cond.model.mode().as_str().into(),
+                mode: cond.mode().as_str().into(),
                 payoff_high: cond.payoff.high,
                 payoff_low: cond.payoff.low,
                 learner_1: d.learners[0].as_str().into(),
