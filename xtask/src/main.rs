@@ -149,7 +149,7 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), CliError> {
         paper_study_seconds_one_thread: one,
         speedup: one / paper_study_seconds,
         threads: n,
-        lane_build: crl::lanes::Isa::best().as_str().to_owned(),
+        lane_build: crl_studies::bench::lane_build().to_owned(),
         scaling: points,
     };
     if json {

@@ -305,3 +305,77 @@ fn the_cycle_finder_finds_a_cycle_and_passes_a_tree() {
         Some(vec!["a".into(), "b".into(), "c".into(), "a".into()])
     );
 }
+
+/// The paths of `code` (comments left out) that reach into a module of `crl` (`crl::m::...`, or
+/// `crl::{m::...}`) instead of naming an item of its root API.
+fn crl_module_paths(code: &str, crl_mods: &BTreeMap<String, PathBuf>) -> Vec<String> {
+    let code: String = code
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut found = Vec::new();
+    let mut check = |path: &str| {
+        let first = path.split("::").next().unwrap_or("");
+        if path.contains("::") && crl_mods.contains_key(first) {
+            found.push(format!("crl::{path}"));
+        }
+    };
+    for (i, _) in code.match_indices("crl::") {
+        // `crl::` itself, not the tail of another name (`my_crl::`).
+        if code[..i]
+            .chars()
+            .next_back()
+            .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            continue;
+        }
+        let rest = &code[i + "crl::".len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            let group = &group[..group.find('}').unwrap_or(group.len())];
+            for part in group.split(',') {
+                check(ident_path(part.trim()));
+            }
+        } else {
+            check(ident_path(rest).trim_end_matches(':'));
+        }
+    }
+    found
+}
+
+#[test]
+fn crl_studies_uses_only_the_root_api_of_crl() {
+    let crl_mods = modules(&root().join("crates/crl/src"));
+    // The check reads paths: a module path is found, a root item and another crate are not.
+    assert_eq!(
+        crl_module_paths(
+            "use crl::{Experiment, run::write_all};\nlet s = crl::summary::Summary::default();\nuse crl::Registry;\nuse crl_sim::lanes::Isa;\nlet e = crl::Experiment::load(p);\n// crl::config::x in a comment\n",
+            &crl_mods
+        ),
+        ["crl::run::write_all", "crl::summary::Summary::default"]
+    );
+    let mut reaching = Vec::new();
+    let mut files = 0;
+    for dir in ["src", "tests", "benches"] {
+        let dir = root().join("crates/studies").join(dir);
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "rs") {
+                files += 1;
+                let text = std::fs::read_to_string(&path).unwrap();
+                for p in crl_module_paths(&text, &crl_mods) {
+                    reaching.push(format!("{}: {p}", path.display()));
+                }
+            }
+        }
+    }
+    assert!(files > 5, "the studies' files are read ({files})");
+    assert!(
+        reaching.is_empty(),
+        "crl-studies names crl's modules instead of its root API (crates/crl/src/lib.rs):\n{}",
+        reaching.join("\n")
+    );
+}

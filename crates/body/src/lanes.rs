@@ -5,7 +5,7 @@
 //!
 //! Every lane computes exactly the floating-point operations of the one-body functions, in the
 //! same order (a branch there is a select here), so lane `l` of a result is bit for bit what the
-//! one-body function gives for lane `l`'s inputs. The simulator's lane loop (`crl::lanes`) relies
+//! one-body function gives for lane `l`'s inputs. The simulator's lane loop (`crl_sim::lanes`) relies
 //! on this; `crl`'s tests check it over whole dyads.
 //!
 //! Noise is not drawn here: each lane has its own random stream, drawn lane by lane with

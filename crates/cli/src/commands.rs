@@ -143,7 +143,7 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
     // Refuses the user's files or existing results without --force, before the table.
     crl::results::write_humans(out, &d, &summary, data, a.force)?;
     if let Some(t) = &a.table {
-        crl::run::write_all(t, table_text.as_bytes()).map_err(|source| CliError::Write {
+        crl::write_all(t, table_text.as_bytes()).map_err(|source| CliError::Write {
             path: t.clone(),
             source,
         })?;
@@ -204,15 +204,12 @@ pub fn check(a: &CheckArgs, registry: &Registry) -> Result<(), CliError> {
     let set = preset_first(a.preset.as_deref(), &a.set);
     let exp = Experiment::load(config, &set)?;
     check_learners(&exp, registry, config)?;
-    crl::run::validate_jobs(
-        &crl::run::jobs_of(&exp),
-        exp.human_table().as_deref(),
-        registry,
-    )
-    .map_err(|source| CliError::Check {
-        file: config.clone(),
-        source: Box::new(source),
-    })?;
+    crl::run::validate_jobs(&crl::jobs_of(&exp), exp.human_table().as_deref(), registry).map_err(
+        |source| CliError::Check {
+            file: config.clone(),
+            source: Box::new(source),
+        },
+    )?;
     if a.print {
         return say(&exp.to_toml());
     }

@@ -135,7 +135,7 @@ fn dyad_per_agent_step(bencher: Bencher, dyad: u32) {
     bencher.counter(ItemsCount::new(2 * steps)).bench_local(run);
 }
 
-/// 64 high-dynamic dyads of the paper side by side (`crl::lanes`, as `crl run` runs them),
+/// 64 high-dynamic dyads of the paper side by side (`crl_sim::lanes`, as `crl run` runs them),
 /// counted per agent-step: the quantity `cargo xtask bench` reports as `agent_steps_per_sec`.
 /// One run per build of the loop ([`Isa`]); a build the processor lacks runs the baseline.
 #[divan::bench(args = ["baseline", "avx2", "avx512f"])]

@@ -16,7 +16,7 @@ use crl_game::Payoffs;
 use rand::{Rng, SeedableRng};
 
 use crate::registry::{LearnerContext, Registry};
-use crate::seed::SimRng;
+use crl_sim::seed::SimRng;
 
 /// Rounds each check plays.
 pub const ROUNDS: usize = 300;

@@ -14,7 +14,7 @@ use crl_game::Location;
 use crl_metrics::Code;
 
 use crate::results::schema::DyadRow;
-use crate::score::{ConditionAccumulator, RoundOutcome, score_dyad};
+use crl_metrics::score::{ConditionAccumulator, RoundOutcome, score_dyad};
 
 /// What can go wrong reading human data.
 #[derive(Debug, thiserror::Error)]

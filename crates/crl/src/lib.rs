@@ -14,19 +14,28 @@ pub mod compose;
 pub mod config;
 pub mod conformance;
 pub mod humans;
-pub mod lanes;
 pub mod outdir;
 pub mod plan;
 pub mod registry;
 pub mod replay;
 pub mod results;
 pub mod run;
-pub mod score;
-pub mod seed;
-pub mod sim;
 pub mod simulate;
 pub mod summary;
 
-pub use config::{ConfigError, Experiment};
+// The root API: what the studies (`crl-studies`, which uses nothing else of this crate, as
+// `xtask/tests/architecture.rs` checks) and a user's own code need to run experiments, read their
+// results and write figures beside them. The modules stay public for their finer items.
+pub use compose::{build_agents, world};
+pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
+pub use plan::{Job, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
-pub use run::{RunError, RunOptions, run_experiment};
+pub use replay::{ReplayError, write_replay};
+pub use results::schema::RoundRow;
+pub use results::{
+    Checkpoint, Manifest, ResultsError, TrajectoryError, read_trajectory, trajectory_path, verify,
+    write_all,
+};
+pub use run::{ProgressHook, RunError, RunOptions, run_experiment, run_jobs};
+pub use simulate::simulate_one;
+pub use summary::{ConditionSummary, PayoffJson, Summary, SummaryModel, TestEntry};

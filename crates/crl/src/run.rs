@@ -8,20 +8,13 @@ use rayon::prelude::*;
 
 use crate::compose::{build_agents, world};
 use crate::config::Experiment;
+use crate::plan::{Job, jobs_of};
 use crate::registry::Registry;
 use crate::results::ResultsError;
 use crate::results::writer::Writers;
-pub use crate::simulate::{
-    ROUNDS_PER_BATCH, batch_dyads, condition_metrics, outcomes, simulate_chunked, simulate_one,
-};
+use crate::simulate::{batch_dyads, simulate_chunked};
 use crate::summary::Summary;
 use crl_sim::{DyadRecord, TrajectoryRecorder, seed, simulate_dyad};
-
-// Kept here for this session so code written against the old paths still compiles; their
-// home is `crate::plan` and `crate::results`.
-pub use crate::plan::{Job, jobs_of};
-pub use crate::results::files::{OUTPUT_FILES, trajectory_path, write_all};
-pub use crate::results::trajectory::{Trajectory, read_trajectory};
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::compose::{ComposeError, build_agents, world};
 use crate::config::{ConditionSection, Experiment};
 use crate::registry::Registry;
-use crate::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
+use crl_metrics::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
 
 /// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
 /// dyad): the records of a batch are kept until its rows are written.

@@ -15,7 +15,7 @@ use crl_metrics::{MeanSe, Metric, Sample, SampleUnit};
 use serde::{Serialize, Serializer};
 
 use crate::config::{ConditionSection, Model};
-use crate::score::ConditionAccumulator;
+use crl_metrics::score::ConditionAccumulator;
 
 /// Whose play a condition summarises: one of the model's configurations, or the humans.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]

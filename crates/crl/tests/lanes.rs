@@ -1,4 +1,4 @@
-//! The side-by-side loop (`crl::lanes`) against the one-dyad loop: every dyad's record must be
+//! The side-by-side loop (`crl_sim::lanes`) against the one-dyad loop: every dyad's record must be
 //! bit for bit what `simulate_dyad` gives, whatever the condition, the overrides, the chunk or
 //! the mix of controllers in it.
 

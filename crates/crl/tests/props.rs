@@ -3,13 +3,15 @@
 
 use std::path::Path;
 
+use crl::compose::{build_agents, world};
 use crl::config::Experiment;
 use crl::registry::Registry;
-use crl::seed::SimRng;
-use crl::sim::{StepObserver, build_agents, play_round, world};
 use crl_adaptive::Action;
 use crl_body::Pose;
 use crl_game::{Layout, Location};
+use crl_sim::agent::StepObserver;
+use crl_sim::lanes::play_round;
+use crl_sim::seed::SimRng;
 use proptest::prelude::*;
 use rand::SeedableRng;
 

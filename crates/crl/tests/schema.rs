@@ -72,7 +72,7 @@ fn dyads_csv_carries_each_conditions_factors_and_the_seed_in_halves() {
             ["actor-critic", "actor-critic"]
         );
         assert_eq!(d.game_id, "");
-        let seed = crl::seed::dyad_seed(exp.experiment.seed, &c.name, d.dyad as u64);
+        let seed = crl_sim::seed::dyad_seed(exp.experiment.seed, &c.name, d.dyad as u64);
         assert_eq!(d.seed(), Some(seed));
         assert_eq!(join_seed(d.seed_hi.unwrap(), d.seed_lo.unwrap()), seed);
         assert_eq!(d.high_1 + d.high_2 + d.ties, d.rounds);

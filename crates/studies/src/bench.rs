@@ -6,9 +6,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use crl::compose::{build_agents, world};
-use crl::run::{Job, RunOptions, jobs_of, run_jobs};
-use crl::{Experiment, Registry};
+use crl::{Experiment, Job, Registry, RunOptions, build_agents, jobs_of, run_jobs, world};
 use crl_sim::lanes::simulate_dyads;
 use crl_sim::{StepObserver, seed, simulate_dyad};
 use serde::Serialize;
@@ -200,4 +198,10 @@ pub fn scaling_point(
         seconds,
         peak_rss_mb: peak_kb as f64 / 1024.0,
     })
+}
+
+/// The build of the lane loop this processor runs (`avx512f`, `avx2` or `baseline`), as the
+/// benchmark report names it.
+pub fn lane_build() -> &'static str {
+    crl_sim::lanes::Isa::best().as_str()
 }

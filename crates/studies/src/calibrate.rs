@@ -56,8 +56,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crl::Registry;
-use crl::run::{Job, jobs_of};
-use crl::summary::Summary;
+use crl::Summary;
+use crl::{Job, jobs_of};
 use crl_metrics::MeanSe;
 use crl_sensitivity::{Design, Factor, Layout, Value};
 use rand::SeedableRng;
@@ -946,13 +946,13 @@ pub fn calibrate(
     }
     for (i, f) in factors.iter().enumerate() {
         let section = f.name.split('.').next().unwrap_or("");
-        if !crl::config::PRESET_SECTIONS.contains(&section) {
+        if !crl::PRESET_SECTIONS.contains(&section) {
             return Err(key_err(
                 file,
                 format!("factor {} (`{}`)", i + 1, f.name),
                 format!(
                     "the calibrated preset can hold only keys of {}",
-                    crl::config::PRESET_SECTIONS.join(", ")
+                    crl::PRESET_SECTIONS.join(", ")
                 ),
             )
             .into());
@@ -1009,7 +1009,7 @@ pub fn calibrate(
         exps.push((
             path,
             exp.experiment.name.clone(),
-            crl::results::config_hash(&crl::results::resolved_configs(&jobs)),
+            crl::config_hash(&crl::resolved_configs(&jobs)),
             exp.conditions.iter().map(|c| c.dyads as u64).sum(),
         ));
     }
@@ -1124,7 +1124,7 @@ pub fn calibrate(
             patterns: pattern_names.clone(),
             holds: holds.clone(),
         };
-        crl::run::write_all(
+        crl::write_all(
             &journal_path,
             serde_json::to_string_pretty(&j)
                 .map_err(|e| StudyError::Other(e.to_string()))?
@@ -1210,7 +1210,7 @@ fn prepare_out(out: &Path, plan_text: &str, force: bool) -> Result<(), StudyErro
     }
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     if !plan_path.exists() {
-        crl::run::write_all(&plan_path, plan_text.as_bytes()).map_err(|e| io(&plan_path, e))?;
+        crl::write_all(&plan_path, plan_text.as_bytes()).map_err(|e| io(&plan_path, e))?;
     }
     Ok(())
 }
@@ -1220,7 +1220,7 @@ fn num(x: f64) -> String {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), StudyError> {
-    crl::run::write_all(path, text.as_bytes()).map_err(|e| io(path, e))
+    crl::write_all(path, text.as_bytes()).map_err(|e| io(path, e))
 }
 
 /// `settings.csv`: every setting, its factor values and each pattern's hold fraction.
@@ -1448,7 +1448,7 @@ fn write_results(
         }
         prov.push(format!("Seeds: {seeds:?}"));
         prov.extend(args.provenance.iter().cloned());
-        let base = crl::config::PRESETS
+        let base = crl::PRESETS
             .iter()
             .find(|(n, _)| *n == "ref-2017")
             .map(|(_, t)| *t)

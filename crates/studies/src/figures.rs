@@ -7,8 +7,8 @@ use std::path::Path;
 /// What drawing on an SVG area can fail with: plotters' own error over the SVG backend's I/O.
 type DrawError = plotters::drawing::DrawingAreaErrorKind<std::io::Error>;
 
-use crl::config::Model;
-use crl::summary::{ConditionSummary, Summary, SummaryModel, TestEntry};
+use crl::Model;
+use crl::{ConditionSummary, Summary, SummaryModel, TestEntry};
 use crl_game::Mode;
 use crl_metrics::stats::TestKind;
 use crl_metrics::{Code, MeanSe, Metric};
@@ -68,7 +68,7 @@ pub fn write_png(svg: &Path) -> Result<std::path::PathBuf, FigureError> {
     );
     let png = svg.with_extension("png");
     let bytes = pixmap.encode_png().fig(&png)?;
-    crl::run::write_all(&png, &bytes).fig(&png)?;
+    crl::write_all(&png, &bytes).fig(&png)?;
     Ok(png)
 }
 
@@ -1090,7 +1090,7 @@ mod tests {
                 model: SummaryModel::Model(Model::new(Model::CRL)),
                 mode: Mode::Dynamic,
                 learners: vec![],
-                payoff: crl::summary::PayoffJson {
+                payoff: crl::PayoffJson {
                     high: 4.0,
                     low: 1.0,
                 },

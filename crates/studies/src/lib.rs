@@ -10,10 +10,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crl::run::{Job, RunOptions, jobs_of, run_jobs};
-use crl::simulate::simulate_one;
-use crl::summary::Summary;
+use crl::Summary;
+use crl::simulate_one;
 use crl::{Experiment, Registry};
+use crl::{Job, RunOptions, jobs_of, run_jobs};
 use crl_metrics::{Code, DyadStability, MeanSe};
 
 pub mod bench;
@@ -49,13 +49,13 @@ pub enum StudyError {
     },
     /// A results directory.
     #[error(transparent)]
-    Results(#[from] crl::results::ResultsError),
+    Results(#[from] crl::ResultsError),
     /// A replay page.
     #[error(transparent)]
-    Replay(#[from] crl::replay::ReplayError),
+    Replay(#[from] crl::ReplayError),
     /// A trajectory file.
     #[error(transparent)]
-    Trajectory(#[from] crl::results::TrajectoryError),
+    Trajectory(#[from] crl::TrajectoryError),
     /// A design factor's range end or listed value that an experiment refuses, located in the
     /// design file by the factor's position and key (the cause names the bound).
     #[error("{file}: factor {index} (`{key}`) at {value}: {source}")]
@@ -94,7 +94,7 @@ pub struct StudyOptions {
     /// Overwrite existing results.
     pub force: bool,
     /// Progress hook for long runs.
-    pub progress: Option<std::sync::Arc<crl::run::ProgressHook>>,
+    pub progress: Option<std::sync::Arc<crl::ProgressHook>>,
 }
 
 impl StudyOptions {
@@ -162,7 +162,7 @@ pub fn paper(
     let summary = crl::run_experiment(&exp, registry, &ro)?;
     figures::paper_figure(&summary, &opts.out.join("paper.svg"))?;
     if let Some(d) = dynamic {
-        let traj = crl::results::trajectory_path(&opts.out, &d, 0);
+        let traj = crl::trajectory_path(&opts.out, &d, 0);
         let rounds = read_rounds(&opts.out.join("rounds.csv"), &d, 0)?;
         let high_at_top = rounds.first().map(|r| r.high_at == "top").unwrap_or(true);
         let title = format!(
@@ -320,7 +320,7 @@ pub fn sweep(
         // One column per factor (its value at the point), beside all settings in one string.
         let grid_csv = opts.out.join("grid.csv");
         let csv_e = |source| {
-            StudyError::Results(crl::results::ResultsError::Csv {
+            StudyError::Results(crl::ResultsError::Csv {
                 path: grid_csv.clone(),
                 source,
             })
@@ -341,7 +341,7 @@ pub fn sweep(
         let g = g
             .into_inner()
             .map_err(|e| StudyError::Other(format!("{}: {e}", grid_csv.display())))?;
-        crl::results::write_all(&grid_csv, &g)
+        crl::write_all(&grid_csv, &g)
             .map_err(|e| StudyError::Other(format!("{}: {e}", grid_csv.display())))?;
         // The grid's points run through the first factor slowest: point i has the first factor's
         // value i / rest and the other factors' values i % rest, one line per the latter.
@@ -474,7 +474,7 @@ pub fn conventions(
     )?;
     for &d in dyads {
         let page = opts.out.join(replay_page(condition, d));
-        crl::replay::write_replay(&opts.out, condition, d, &page)?;
+        crl::write_replay(&opts.out, condition, d, &page)?;
     }
     Ok(summary)
 }
@@ -485,11 +485,11 @@ pub fn replay_page(condition: &str, dyad: u32) -> String {
 }
 
 /// A row of `rounds.csv` as the studies read it back: the one schema crl writes it with.
-pub type RoundCsv = crl::results::schema::RoundRow<'static>;
+pub type RoundCsv = crl::RoundRow<'static>;
 
 fn csv_err(path: &Path) -> impl Fn(csv::Error) -> StudyError + '_ {
     move |source| {
-        StudyError::Results(crl::results::ResultsError::Csv {
+        StudyError::Results(crl::ResultsError::Csv {
             path: path.to_owned(),
             source,
         })
@@ -545,7 +545,7 @@ pub fn write_learning_curve(out: &Path) -> Result<Vec<(String, Vec<(u32, MeanSe)
         s += &format!("{},{round},{},{},{}\n", order[*ci], m.mean, m.se, m.n);
         curves[*ci].1.push((*round, m));
     }
-    crl::run::write_all(&out.join("reliance_by_round.csv"), s.as_bytes())
+    crl::write_all(&out.join("reliance_by_round.csv"), s.as_bytes())
         .map_err(|e| StudyError::Other(e.to_string()))?;
     Ok(curves)
 }
@@ -557,7 +557,7 @@ pub fn top_view_of(
     high_at_top: bool,
     title: String,
 ) -> Result<TopView, StudyError> {
-    let t = crl::results::read_trajectory(path)?;
+    let t = crl::read_trajectory(path)?;
     let mut paths = [Vec::new(), Vec::new()];
     for f in t.rows.iter().filter(|f| f[0] as u32 == round) {
         paths[0].push((f[2], f[3]));

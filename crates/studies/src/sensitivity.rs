@@ -59,7 +59,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crl::Registry;
-use crl::run::{Job, RunOptions, jobs_of, run_jobs};
+use crl::{Job, RunOptions, jobs_of, run_jobs};
 use crl_sensitivity::functions::{GFunction, Ishigami, TestFunction};
 use crl_sensitivity::{Design, Factor, Indices, Layout, Method, Scale};
 use serde::{Deserialize, Serialize};
@@ -694,7 +694,7 @@ pub fn sensitivity(
         exps.push(ExperimentOf {
             file: path,
             name: exp.experiment.name.clone(),
-            hash: crl::results::config_hash(&crl::results::resolved_configs(&jobs)),
+            hash: crl::config_hash(&crl::resolved_configs(&jobs)),
             conditions: exp
                 .conditions
                 .iter()
@@ -836,7 +836,7 @@ pub fn sensitivity(
                     .map(|x| x.is_finite().then(|| format!("{x}")))
                     .collect(),
             };
-            crl::run::write_all(
+            crl::write_all(
                 &journal,
                 serde_json::to_string_pretty(&j).map_err(other)?.as_bytes(),
             )
@@ -893,7 +893,7 @@ pub fn sensitivity(
             ranking.push((name.clone(), rank(&names, &ix)));
             write_figure(&fig_dir, name, &names, &ix, &method, &seeds)?;
         }
-        crl::run::write_all(&out.join("indices.csv"), csv.as_bytes())
+        crl::write_all(&out.join("indices.csv"), csv.as_bytes())
             .map_err(|e| io(&out.join("indices.csv"), e))?;
     }
     let report = StudyReport {
@@ -913,7 +913,7 @@ pub fn sensitivity(
         out: out.clone(),
         ranking,
     };
-    crl::run::write_all(
+    crl::write_all(
         &out.join("sensitivity.json"),
         serde_json::to_string_pretty(&report)
             .map_err(other)?
@@ -932,7 +932,7 @@ pub(crate) fn run_replicate(
     per: &[Vec<Job>],
     s: u64,
     registry: &Registry,
-) -> Result<(Vec<crl::summary::Summary>, usize), StudyError> {
+) -> Result<(Vec<crl::Summary>, usize), StudyError> {
     let mut done_now = 0;
     let mut out = Vec::with_capacity(names.len());
     for (name, jobs) in names.iter().zip(per) {
@@ -947,13 +947,12 @@ pub(crate) fn run_replicate(
         // A run killed while finishing (after `summary.json`, before its checkpoint is
         // removed) is refused by `--resume`; it is redone from nothing instead, which
         // gives the same bytes.
-        if crl::results::Checkpoint::path(&ro.out).exists()
-            && (crl::results::Manifest::path(&ro.out).exists()
-                || ro.out.join("summary.json").exists())
+        if crl::Checkpoint::path(&ro.out).exists()
+            && (crl::Manifest::path(&ro.out).exists() || ro.out.join("summary.json").exists())
         {
             std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
         }
-        let was_complete = crl::results::Manifest::path(&ro.out).exists();
+        let was_complete = crl::Manifest::path(&ro.out).exists();
         let summary = run_jobs(
             &exp0.experiment.name,
             s,
@@ -1054,7 +1053,7 @@ fn prepare_out(out: &Path, plan_text: &str, force: bool) -> Result<(), StudyErro
     }
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     if !plan_path.exists() {
-        crl::run::write_all(&plan_path, plan_text.as_bytes()).map_err(|e| io(&plan_path, e))?;
+        crl::write_all(&plan_path, plan_text.as_bytes()).map_err(|e| io(&plan_path, e))?;
     }
     Ok(())
 }
@@ -1130,7 +1129,7 @@ fn write_design(
     }
     for (name, text) in [("design.csv", d), ("replicates.csv", r)] {
         let path = out.join(name);
-        crl::run::write_all(&path, text.as_bytes()).map_err(|e| io(&path, e))?;
+        crl::write_all(&path, text.as_bytes()).map_err(|e| io(&path, e))?;
     }
     Ok(())
 }
@@ -1288,7 +1287,7 @@ pub fn check_function(
         std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
         let mut csv = format!("{}\n", crl_sensitivity::INDICES_HEADER);
         csv += &crl_sensitivity::indices_rows(name, &design.factors, &ix);
-        crl::run::write_all(&out.join("indices.csv"), csv.as_bytes())
+        crl::write_all(&out.join("indices.csv"), csv.as_bytes())
             .map_err(|e| io(&out.join("indices.csv"), e))?;
         let names: Vec<String> = design.factors.iter().map(|f| f.name.clone()).collect();
         write_figure(out, name, &names, &ix, method, &[seed])?;

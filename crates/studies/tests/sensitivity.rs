@@ -115,7 +115,7 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
     let run = replicate_dir(&o.out, 1, 1).join("ablation");
     assert!(run.join("manifest.json").exists());
     assert_eq!(read(&run.join("dyads.csv")), read(&alone.join("dyads.csv")));
-    if let Err(e) = crl::results::verify(&run) {
+    if let Err(e) = crl::verify(&run) {
         panic!("{e}");
     }
 

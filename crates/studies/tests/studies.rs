@@ -209,7 +209,7 @@ fn conventions_of_chosen_dyads() {
     for d in [0, 2] {
         let page = o.out.join(crl_studies::replay_page("high-dynamic", d));
         let own = o.out.join(format!("check-{d}.html"));
-        crl::replay::write_replay(&o.out, "high-dynamic", d, &own).unwrap();
+        crl::write_replay(&o.out, "high-dynamic", d, &own).unwrap();
         let read = |p: &Path| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         assert_eq!(read(&page), read(&own), "{}", page.display());
     }

@@ -14,8 +14,8 @@ use super::{
 };
 use crate::config::ConditionSection;
 use crate::plan::Job;
-use crate::score::ConditionAccumulator;
 use crate::summary::{ConditionSummary, PayoffJson, Summary};
+use crl_metrics::score::ConditionAccumulator;
 
 /// Rebuild every job's accumulator from the CSV files of a directory (`rounds` and `dyads` are
 /// the paths, `.part` or final).

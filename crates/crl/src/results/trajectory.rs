@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use super::schema::TrajectoryRow;
 use super::{ResultsError, io};
-use crate::sim::{TrajectoryRecorder, World};
+use crl_sim::agent::TrajectoryRecorder;
+use crl_sim::world::World;
 
 /// What can go wrong reading a trajectory file.
 #[derive(Debug, thiserror::Error)]

@@ -186,7 +186,7 @@ fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
                 ),
             ));
         }
-        if k.seed() != Some(crate::seed::dyad_seed(m.seed, c, d as u64)) {
+        if k.seed() != Some(crl_sim::seed::dyad_seed(m.seed, c, d as u64)) {
             return Err(bad(
                 &dp,
                 format!(

@@ -14,8 +14,8 @@ use sha2::{Digest, Sha256};
 use super::schema::{DyadRow, PolicyRow, RoundRow, header, split_seed};
 use super::{CSV_FILES, Checkpoint, ResultsError, csv_err, hex, io};
 use crate::config::ConditionSection;
-use crate::score::score_dyad;
-use crate::sim::DyadRecord;
+use crl_metrics::score::score_dyad;
+use crl_sim::dyad::DyadRecord;
 
 /// The header line of each CSV file, exactly as the csv writer makes it from the row types.
 pub fn csv_headers() -> [Vec<u8>; 3] {
