@@ -124,6 +124,19 @@ pub fn simulate_dyads_on(
     Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
 }
 
+/// [`simulate_dyads`] `W` lanes wide in the baseline build, lane `l` watched by `obs[l]`
+/// (whichever dyad is in it): the records [`simulate_dyads`] gives. For tools and tests that
+/// watch the side-by-side loop itself (`crates/crl/tests/alloc.rs` counts its allocations).
+pub fn simulate_dyads_watched<const W: usize, O: StepObserver>(
+    world: &World,
+    dyads: &[(u32, u64)],
+    rounds: u32,
+    make: &mut dyn FnMut(u32) -> [Agent; 2],
+    obs: [O; W],
+) -> Vec<DyadRecord> {
+    Batch::<W, O>::new(world, dyads, rounds, make, obs).run()
+}
+
 /// One dyad in a single lane, watched by `obs` ([`simulate_dyad`]).
 pub(crate) fn simulate_alone<O: StepObserver>(
     world: &World,
