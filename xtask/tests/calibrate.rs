@@ -1,9 +1,12 @@
 //! `cargo xtask calibrate`: killed with SIGKILL part-way, the same command carries on and ends
 //! with the bytes of an uninterrupted calibration; a bad file is refused, naming the file and key.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+
+use support::{ablation, kill_and_resume, same, scratch};
 
 const PATTERNS: &str = r#"
 [[pattern]]
@@ -26,10 +29,8 @@ within = { output = "ablation/high-crl/fairness", interval = [0.5, 1.0] }
 "#;
 
 fn setup(name: &str, patterns: &str) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("crl-xtask-cal-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let abl = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/ablation.toml");
+    let dir = scratch("crl-xtask-cal", name);
+    let abl = ablation();
     std::fs::write(dir.join("patterns.toml"), patterns).unwrap();
     let spec = dir.join("calibrate.toml");
     std::fs::write(
@@ -56,62 +57,26 @@ fn study(spec: &Path, out: &Path) -> Command {
     c
 }
 
-fn journals(out: &Path) -> usize {
-    std::fs::read_dir(out.join("runs"))
-        .map(|d| {
-            d.filter_map(Result::ok)
-                .filter(|e| e.path().join("holds.json").exists())
-                .count()
-        })
-        .unwrap_or(0)
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
 #[test]
 fn a_killed_calibration_resumes_to_the_same_bytes() {
     let (dir, spec) = setup("kill", PATTERNS);
-    let whole = dir.join("whole");
-    let st = study(&spec, &whole).output().unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+    let r = kill_and_resume(
+        &dir,
+        |out| study(&spec, out),
+        "holds.json",
+        "calibrate.json",
     );
-    let out = String::from_utf8_lossy(&st.stdout);
     // 1 anchor + 6 + 1 round x 2 elite x 2 = 11 settings, 2 seeds, one experiment each.
     assert!(
-        out.contains("11 settings x 2 seeds: 22 runs (22 now)"),
-        "{out}"
-    );
-
-    let cut = dir.join("cut");
-    let mut child = study(&spec, &cut).spawn().unwrap();
-    let t0 = Instant::now();
-    while journals(&cut) < 3 && t0.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    assert!(
-        !cut.join("calibrate.json").exists(),
-        "the calibration finished before it could be killed"
-    );
-    let done = journals(&cut);
-    assert!((3..22).contains(&done), "{done} journals");
-
-    let st = study(&spec, &cut).output().unwrap();
-    assert!(
-        st.status.success(),
+        r.first.contains("11 settings x 2 seeds: 22 runs (22 now)"),
         "{}",
-        String::from_utf8_lossy(&st.stderr)
+        r.first
     );
-    let again = String::from_utf8_lossy(&st.stdout);
+    assert!((3..22).contains(&r.done), "{} journals", r.done);
     assert!(
-        again.contains("11 settings x 2 seeds: 22 runs") && !again.contains("(22 now)"),
-        "{again}"
+        r.again.contains("11 settings x 2 seeds: 22 runs") && !r.again.contains("(22 now)"),
+        "{}",
+        r.again
     );
     for f in [
         "plan.json",
@@ -121,20 +86,16 @@ fn a_killed_calibration_resumes_to_the_same_bytes() {
         "tension.csv",
         "figures/region.svg",
     ] {
-        assert_eq!(read(&whole.join(f)), read(&cut.join(f)), "{f}");
+        same(&r, f);
     }
     for p in 1..=11 {
         for s in 1..=2 {
             let run = format!("runs/p{p:04}-s{s}");
-            assert_eq!(
-                read(&whole.join(&run).join("holds.json")),
-                read(&cut.join(&run).join("holds.json")),
-                "{run}"
-            );
-            let f = format!("{run}/ablation/rounds.csv");
-            assert_eq!(read(&whole.join(&f)), read(&cut.join(&f)), "{f}");
+            same(&r, &format!("{run}/holds.json"));
+            same(&r, &format!("{run}/ablation/rounds.csv"));
         }
     }
+    let cut = r.cut;
     // A finished calibration is kept unless --force.
     let st = study(&spec, &cut).output().unwrap();
     assert!(!st.status.success());

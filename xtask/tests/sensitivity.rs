@@ -1,15 +1,16 @@
 //! `cargo xtask sensitivity` killed with SIGKILL part-way carries on with the same command and
 //! ends with the bytes of an uninterrupted study.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+
+use support::{ablation, kill_and_resume, read, same, scratch};
 
 fn setup(name: &str) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("crl-xtask-sens-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let abl = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/ablation.toml");
+    let dir = scratch("crl-xtask-sens", name);
+    let abl = ablation();
     let spec = dir.join("sensitivity.toml");
     std::fs::write(
         &spec,
@@ -41,73 +42,34 @@ fn study(spec: &Path, out: &Path) -> Command {
     c
 }
 
-fn journals(out: &Path) -> usize {
-    std::fs::read_dir(out.join("runs"))
-        .map(|d| {
-            d.filter_map(Result::ok)
-                .filter(|e| e.path().join("outputs.json").exists())
-                .count()
-        })
-        .unwrap_or(0)
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
 #[test]
 fn a_killed_study_resumes_to_the_same_bytes() {
     let (dir, spec) = setup("kill");
-    let whole = dir.join("whole");
-    let st = study(&spec, &whole).output().unwrap();
+    let r = kill_and_resume(
+        &dir,
+        |out| study(&spec, out),
+        "outputs.json",
+        "sensitivity.json",
+    );
     assert!(
-        st.status.success(),
+        r.first
+            .contains("18 design points x 1 seeds: 18 runs (18 now)"),
         "{}",
-        String::from_utf8_lossy(&st.stderr)
+        r.first
     );
-    let out = String::from_utf8_lossy(&st.stdout);
+    assert!((3..18).contains(&r.done), "{} journals", r.done);
     assert!(
-        out.contains("18 design points x 1 seeds: 18 runs (18 now)"),
-        "{out}"
-    );
-
-    let cut = dir.join("cut");
-    let mut child = study(&spec, &cut).spawn().unwrap();
-    let t0 = Instant::now();
-    while journals(&cut) < 3 && t0.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    assert!(
-        !cut.join("sensitivity.json").exists(),
-        "the study finished before it could be killed"
-    );
-    let done = journals(&cut);
-    assert!((3..18).contains(&done), "{done} journals");
-
-    let st = study(&spec, &cut).output().unwrap();
-    assert!(
-        st.status.success(),
+        r.again.contains("18 design points x 1 seeds: 18 runs") && !r.again.contains("(18 now)"),
         "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let again = String::from_utf8_lossy(&st.stdout);
-    assert!(
-        again.contains("18 design points x 1 seeds: 18 runs") && !again.contains("(18 now)"),
-        "{again}"
+        r.again
     );
     for f in ["design.csv", "replicates.csv", "indices.csv", "plan.json"] {
-        assert_eq!(read(&whole.join(f)), read(&cut.join(f)), "{f}");
+        same(&r, f);
     }
     for p in 1..=18 {
         let run = format!("runs/p{p:04}-s1/ablation");
         for f in ["rounds.csv", "dyads.csv", "summary.json"] {
-            assert_eq!(
-                read(&whole.join(&run).join(f)),
-                read(&cut.join(&run).join(f)),
-                "{run}/{f}"
-            );
+            same(&r, &format!("{run}/{f}"));
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();

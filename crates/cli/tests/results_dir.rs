@@ -7,31 +7,16 @@ use std::process::{Command, Output};
 
 use crl::results::{Checkpoint, Manifest};
 
-fn crl() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_crl"))
-}
+mod support;
+
+use support::{OUTPUTS, crl, ok, same_outputs, text};
 
 fn cfg(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/{name}.toml"))
+    support::experiment(name)
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("crl-resdir-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "{}", text(&o));
-    o
+    support::tmp("crl-resdir", name)
 }
 
 /// Fails with exit code 1 (a clear refusal, not a panic or an abort) and says `what`.
@@ -46,16 +31,7 @@ fn refused(o: Output, what: &[&str]) -> String {
 }
 
 fn run(config: &str, out: &Path, extra: &[&str]) -> Command {
-    let mut c = crl();
-    c.args([
-        "run",
-        cfg(config).to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ])
-    .args(extra);
-    c
+    support::run(&cfg(config), out, extra)
 }
 
 fn verify(dir: &Path) -> Output {
@@ -63,27 +39,6 @@ fn verify(dir: &Path) -> Output {
         .args(["verify", dir.to_str().unwrap()])
         .output()
         .unwrap()
-}
-
-const OUTPUTS: [&str; 5] = [
-    "rounds.csv",
-    "dyads.csv",
-    "policies.csv",
-    "summary.json",
-    "report.md",
-];
-
-fn same_outputs(a: &Path, b: &Path) {
-    for f in OUTPUTS {
-        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
-        let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
-        assert!(
-            x == y,
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
 }
 
 fn reseal(dir: &Path, edit: impl FnOnce(&mut Manifest)) {

@@ -1,77 +1,22 @@
 //! Nothing lost, nothing silently wrong: interrupted runs, resume, shards and merge, manifests.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-fn crl() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_crl"))
-}
+mod support;
+
+use support::{crl, ok, run, same_outputs, text};
 
 fn scaling() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scaling.toml")
+    support::experiment("scaling")
 }
 
 fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml")
+    support::experiment("paper")
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("crl-robust-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn ok(o: Output) -> Output {
-    assert!(
-        o.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-const OUTPUTS: [&str; 5] = [
-    "rounds.csv",
-    "dyads.csv",
-    "policies.csv",
-    "summary.json",
-    "report.md",
-];
-
-fn same_outputs(a: &Path, b: &Path) {
-    for f in OUTPUTS {
-        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
-        let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
-        assert!(
-            x == y,
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
-}
-
-fn run(cfg: &Path, out: &Path, extra: &[&str]) -> Command {
-    let mut c = crl();
-    c.args([
-        "run",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ])
-    .args(extra);
-    c
+    support::tmp("crl-robust", name)
 }
 
 #[test]
