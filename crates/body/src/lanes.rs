@@ -211,9 +211,23 @@ pub fn drive_lanes<const W: usize>(
 ) {
     // A turn of a quarter radian or more in half a step takes libm's sin_cos: lane by lane.
     let mut fast_turn = false;
+    let mut turning = false;
     for l in 0..W {
         let omega = p.k_w * (cmd.right[l] - cmd.left[l]);
         fast_turn |= (0.5 * omega * dt).abs() >= 0.25;
+        turning |= omega != 0.0;
+    }
+    if !turning {
+        // Every lane goes straight (the ballistic conditions' forward-only bodies): the values
+        // the selects below give a lane that is still, without computing a turn for any.
+        for l in 0..W {
+            let v = p.k_v * (cmd.left[l] + cmd.right[l]);
+            let pose = poses.get(l);
+            let straight = pose.position + pose.heading * (v * dt);
+            poses.position.x[l] = straight.x;
+            poses.position.y[l] = straight.y;
+        }
+        return;
     }
     if fast_turn {
         for l in 0..W {
@@ -356,6 +370,17 @@ pub fn contact_lanes<const W: usize>(
     min_distance: f64,
 ) {
     let m2 = min_distance * min_distance;
+    // Most steps no pair touches: then every lane keeps its positions, as the selects below
+    // would keep them, and no lane computes a separation.
+    let mut touching = false;
+    for l in 0..W {
+        // Negated as the selects test it: a lane they would not keep (NaN included) is touching.
+        let apart = (b.get(l) - a.get(l)).length_squared() >= m2;
+        touching |= !apart;
+    }
+    if !touching {
+        return;
+    }
     for l in 0..W {
         let (pa, pb) = (a.get(l), b.get(l));
         let d = pb - pa;
@@ -501,8 +526,12 @@ mod tests {
             let mut cmd = WheelLanes::<W>::default();
             for l in 0..W {
                 cmd.left[l] = rng.random_range(-0.5..1.0);
-                // Straight lanes, and now and then a turn too fast for the series.
+                // Straight lanes, and now and then a turn too fast for the series; every fifth
+                // round every lane straight and apart (the paths that skip the turn and the
+                // separation for all lanes).
+                let all_straight = round % 5 == 1;
                 cmd.right[l] = match (l, round % 7) {
+                    _ if all_straight => cmd.left[l],
                     (0, _) => cmd.left[l],
                     (1, 0) => cmd.left[l] + 30.0,
                     _ => rng.random_range(-0.5..1.0),
@@ -513,7 +542,9 @@ mod tests {
             let mut other = random_poses(&mut rng).position;
             for l in 0..W {
                 // Put some bodies in contact.
-                if l % 2 == 0 {
+                if round % 5 == 1 {
+                    other.set(l, lanes.position.get(l) + DVec2::new(3.0, 0.1 * l as f64));
+                } else if l % 2 == 0 {
                     other.set(l, lanes.position.get(l) + DVec2::new(0.3, 0.1 * l as f64));
                 }
             }

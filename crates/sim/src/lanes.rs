@@ -21,7 +21,7 @@ use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
     drive_lanes, resolve_lanes, sense_lanes,
 };
-use crl_body::{Drive, MAX_KINDS, Reads, Velocity, noise_terms};
+use crl_body::{Drive, MAX_KINDS, Percept, Reads, Velocity, noise_terms};
 use crl_game::{Emitter, Layout, Resolution};
 use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
@@ -246,6 +246,9 @@ impl<const W: usize> Steps<W> {
             self.vel[i].set(l, Velocity::default());
             self.inhibition[i].set(l, play.inhibition[i]);
             self.reads[i][l] = play.reads[i];
+            // A player that reads no pair has no noise all play long: zero once here, and
+            // `draw_noise` skips it (it would write these zeros every step and draw nothing).
+            self.noise[i].set(l, Percept::default());
         }
         for (spots, e) in self.spots.iter_mut().zip(&world.emitters) {
             if let Some(at) = e.and_then(|e| play.layout.spot(e)) {
@@ -259,7 +262,12 @@ impl<const W: usize> Steps<W> {
     #[inline(always)]
     fn draw_noise(&mut self, l: usize, rng: &mut SimRng, world: &World) {
         for (i, n) in self.noise.iter_mut().enumerate() {
-            n.set(l, noise_terms(self.reads[i][l], &world.sensors, rng));
+            let reads = self.reads[i][l];
+            // The ballistic conditions' forward-only bodies read nothing: no draws, and their
+            // zeros were written at the launch.
+            if reads != Reads::NONE {
+                n.set(l, noise_terms(reads, &world.sensors, rng));
+            }
         }
     }
 
