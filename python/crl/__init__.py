@@ -16,6 +16,7 @@ from typing import Any, Iterable, Optional, Union
 
 from crl._crl import CrlError, __version__
 from crl import _crl
+from crl.learners import Action, Context, Learner, LearnerCheckError, PartnerMove, Rng, State, Transition, check_learner, register_learner, registered_learners, unregister_learner  # noqa: E501
 
 __all__ = ["CrlError", "Result", "__version__", "run"]
 

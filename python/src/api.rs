@@ -29,7 +29,7 @@ fn run_file(
     preset: Option<String>,
     force: bool,
 ) -> PyResult<()> {
-    let args = RunArgs {
+    let mut args = RunArgs {
         config,
         out,
         seed,
@@ -44,9 +44,12 @@ fn run_file(
         batch: 1024,
         record: Vec::new(),
     };
+    crate::learners::prepare_run(py, &mut args)?;
     let registry = crate::learners::registry();
-    py.detach(|| crl_cli::commands::run_summary(&args, &registry).map(drop))
-        .map_err(|e| CrlError::new_err(e.to_string()))
+    py.detach(|| {
+        crate::learners::guard(|| crl_cli::commands::run_summary(&args, &registry).map(drop))
+    })?
+    .map_err(|e| crate::learners::with_cause(py, CrlError::new_err(e.to_string())))
 }
 
 /// Register this module's functions and classes.

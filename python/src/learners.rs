@@ -1,11 +1,641 @@
-//! Learners written in Python, registered by name beside the built-in ones.
+//! Learners written in Python, registered by name beside the built-in ones, playing inside the
+//! embodied loop.
 //!
-//! [`registry`] is the registry every run from Python uses: the built-in learners, models and
-//! parts, plus the learners registered with `crl.register_learner`.
+//! `crl.register_learner(name, factory)` stores a factory here; [`registry`], the registry of
+//! every run from Python, is the built-in one plus one factory per Python learner, each building
+//! a [`PyLearner`]: a [`Learner`] holding the Python object and calling it under
+//! `Python::attach`. A run releases the GIL (`api.rs`), so the loop's threads take it for each
+//! call; [`prepare_run`] makes a run whose conditions name a Python learner single-threaded, so
+//! that they never wait on each other for it.
+//!
+//! A learner draws from the stream the loop hands it: the `&mut SimRng` is moved into an [`Rng`]
+//! for the call and taken back after (no unsafe, no copy of the state left behind). A Python
+//! exception, or a return value of the wrong type, cannot come back through the `Learner`
+//! trait, whose methods do not fail: it unwinds the run with [`resume_unwind`] carrying the
+//! exception ([`LearnerFailure`]; `resume_unwind` skips the panic hook, so nothing is printed),
+//! and [`guard`] at the edge of the run turns it back into the exception, traceback and all. A
+//! factory that raises is a [`LearnerError`] like any factory's refusal (the run's error names
+//! the learner and the exception), with the exception kept for [`with_cause`].
 
-use crl::Registry;
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::ffi::CString;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
-/// The registry of a run started from Python.
+use crl::conformance::Failure;
+use crl::registry::{LearnerContext, LearnerError};
+use crl::{Experiment, Registry};
+use crl_adaptive::{Action, Learner, RoundContext, SimRng, State, Transition};
+use crl_cli::args::RunArgs;
+use pyo3::exceptions::{
+    PyAttributeError, PyRuntimeError, PyTypeError, PyUserWarning, PyValueError,
+};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyString};
+use rand::{Rng as _, RngCore};
+
+/// A Python learner as registered: its factory and the keys of `[adaptive.params.NAME]`.
+struct Entry {
+    factory: Arc<Py<PyAny>>,
+    keys: Vec<String>,
+}
+
+/// The Python learners registered, by name.
+static LEARNERS: Mutex<BTreeMap<String, Entry>> = Mutex::new(BTreeMap::new());
+
+fn learners() -> MutexGuard<'static, BTreeMap<String, Entry>> {
+    LEARNERS.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The registry of a run started from Python: the built-in learners, models and parts, plus the
+/// learners registered with `crl.register_learner`.
 pub fn registry() -> Registry {
-    Registry::builtin()
+    let mut r = Registry::builtin();
+    for (name, e) in learners().iter() {
+        let keys: Vec<&str> = e.keys.iter().map(String::as_str).collect();
+        let (n, f) = (name.clone(), Arc::clone(&e.factory));
+        r.register_with_params(name, &keys, move |cx| build(&n, &f, cx, None, None));
+    }
+    r
+}
+
+/// The names of the Python learners an experiment's conditions use, sorted, once each.
+pub fn python_learners_in(exp: &Experiment) -> Vec<String> {
+    let registered = learners();
+    let mut named: Vec<String> = exp
+        .conditions
+        .iter()
+        .flat_map(|c| exp.learners_for(c).iter())
+        .filter(|n| registered.contains_key(n.as_str()))
+        .cloned()
+        .collect();
+    named.sort();
+    named.dedup();
+    named
+}
+
+/// The thread count of a run of `exp` asked to use `threads`: 1 when a condition names a Python
+/// learner (every call into Python takes the GIL), with a `UserWarning` when more were asked
+/// for; `threads` otherwise. The records are the same at any thread count.
+pub fn threads_for(py: Python<'_>, exp: &Experiment, threads: usize) -> PyResult<usize> {
+    if threads == 1 {
+        return Ok(1);
+    }
+    let named = python_learners_in(exp);
+    if named.is_empty() {
+        return Ok(threads);
+    }
+    if threads > 1 {
+        let msg = format!(
+            "threads={threads}: a run with a Python learner ({}) runs on one thread (each call into \
+             Python takes the GIL); its results are the same at any thread count",
+            named.join(", ")
+        );
+        let msg = CString::new(msg).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 1)?;
+    }
+    Ok(1)
+}
+
+/// Make `args` single-threaded when its experiment names a Python learner ([`threads_for`]).
+/// An experiment that does not load is left to the run, which reports it.
+pub fn prepare_run(py: Python<'_>, args: &mut RunArgs) -> PyResult<()> {
+    if args.threads == 1 || learners().is_empty() {
+        return Ok(());
+    }
+    let set = crl_cli::commands::preset_first(args.preset.as_deref(), &args.set);
+    if let Ok(exp) = Experiment::load(&args.config, &set) {
+        args.threads = threads_for(py, &exp, args.threads)?;
+    }
+    Ok(())
+}
+
+/// The payload a Python learner's failure unwinds the run with: the exception to raise.
+pub struct LearnerFailure(pub PyErr);
+
+thread_local! {
+    /// The exception of the last Python factory that raised on this thread (a run checks its
+    /// learners on the calling thread first, so a factory's exception is found here).
+    static FACTORY_ERROR: RefCell<Option<PyErr>> = const { RefCell::new(None) };
+}
+
+/// Run `f` (a run, a check), turning a Python learner's failure inside it back into its
+/// exception. Any other panic carries on unwinding.
+pub fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
+    FACTORY_ERROR.with_borrow_mut(|e| *e = None);
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(t) => Ok(t),
+        Err(payload) => match payload.downcast::<LearnerFailure>() {
+            Ok(failure) => Err(failure.0),
+            Err(other) => resume_unwind(other),
+        },
+    }
+}
+
+/// `err` with the exception of the Python factory that made the run fail as its `__cause__`,
+/// if one did.
+pub fn with_cause(py: Python<'_>, err: PyErr) -> PyErr {
+    if let Some(cause) = FACTORY_ERROR.with_borrow_mut(Option::take) {
+        err.set_cause(py, Some(cause));
+    }
+    err
+}
+
+/// The Python side's vocabulary (`crl.learners`), imported once.
+struct Vocab {
+    states: [Py<PyAny>; 3],
+    actions: [Py<PyAny>; 3],
+    transition: Py<PyAny>,
+    context: Py<PyAny>,
+    partner: Py<PyAny>,
+    numpy_rng: Py<PyAny>,
+}
+
+static VOCAB: PyOnceLock<Vocab> = PyOnceLock::new();
+
+fn vocab(py: Python<'_>) -> PyResult<&'static Vocab> {
+    VOCAB.get_or_try_init(py, || {
+        let m = py.import("crl.learners")?;
+        let (state, action) = (m.getattr("State")?, m.getattr("Action")?);
+        let of = |class: &Bound<'_, PyAny>, names: [&str; 3]| -> PyResult<[Py<PyAny>; 3]> {
+            let [a, b, c] = names;
+            Ok([
+                class.getattr(a)?.unbind(),
+                class.getattr(b)?.unbind(),
+                class.getattr(c)?.unbind(),
+            ])
+        };
+        Ok(Vocab {
+            states: of(&state, ["HIGH", "LOW", "TIE"])?,
+            actions: of(&action, ["GO_HIGH", "GO_LOW", "NONE"])?,
+            transition: m.getattr("Transition")?.unbind(),
+            context: m.getattr("Context")?.unbind(),
+            partner: m.getattr("PartnerMove")?.unbind(),
+            numpy_rng: py.import("numpy.random")?.getattr("default_rng")?.unbind(),
+        })
+    })
+}
+
+/// The action a Python value names: an `Action` or its code.
+fn action_of(v: &Bound<'_, PyAny>, vocab: &Vocab) -> Option<Action> {
+    if let Some(i) = vocab.actions.iter().position(|a| v.is(a)) {
+        return Some(Action::ALL[i]);
+    }
+    let s = v.cast::<PyString>().ok()?.to_cow().ok()?;
+    Action::ALL.into_iter().find(|a| a.as_str() == s)
+}
+
+/// A TOML value as the Python value a factory gets.
+fn to_py<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        toml::Value::Float(f) => f.into_pyobject(py)?.into_any(),
+        toml::Value::Boolean(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
+        toml::Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        toml::Value::Table(t) => table_to_py(py, t)?.into_any(),
+    })
+}
+
+fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in t {
+        d.set_item(k, to_py(py, v)?)?;
+    }
+    Ok(d)
+}
+
+/// Where the conformance check collects what its learners raised: (high payoff, message).
+type Log = Arc<Mutex<Vec<(f64, String)>>>;
+
+/// Build one Python learner: call the factory with the parameters (`params`, else the
+/// experiment's table) and the player.
+fn build(
+    name: &str,
+    factory: &Py<PyAny>,
+    cx: &LearnerContext<'_>,
+    params: Option<&Py<PyDict>>,
+    log: Option<&Log>,
+) -> Result<Box<dyn Learner>, LearnerError> {
+    Python::attach(|py| {
+        let made = (|| {
+            let params = match params {
+                Some(p) => p.bind(py).copy()?,
+                None => match cx.params {
+                    Some(t) => table_to_py(py, t)?,
+                    None => PyDict::new(py),
+                },
+            };
+            factory.bind(py).call1((params, cx.player))
+        })();
+        let obj = made.map_err(|e| {
+            let message = format!("its factory raised {e}");
+            FACTORY_ERROR.with_borrow_mut(|slot| *slot = Some(e));
+            LearnerError::Other(message)
+        })?;
+        let learner = PyLearner::new(name, &obj).map_err(LearnerError::Other)?;
+        Ok(Box::new(PyLearner {
+            log: log.map(|l| (Arc::clone(l), cx.payoffs.high)),
+            ..learner
+        }) as Box<dyn Learner>)
+    })
+}
+
+/// A learner written in Python, as the loop sees it.
+pub struct PyLearner {
+    /// The registered name, written in outputs.
+    name: String,
+    /// `choose`, or `choose_in` when the learner has it (`with_context.0`).
+    choose: Py<PyAny>,
+    /// `learn`, or `learn_in` when the learner has it (`with_context.1`).
+    learn: Py<PyAny>,
+    with_context: (bool, bool),
+    policy: Py<PyAny>,
+    values: Option<Py<PyAny>>,
+    /// The learner's numpy Generator (`rng.numpy`), once it has asked for it.
+    numpy: Option<Py<PyAny>>,
+    /// In the conformance check, where to say what it raised, and at which payoff.
+    log: Option<(Log, f64)>,
+}
+
+/// The method `name` of `obj`, if it has one; an error if the attribute is not callable.
+fn method(obj: &Bound<'_, PyAny>, name: &str) -> Result<Option<Py<PyAny>>, String> {
+    match obj.getattr(name) {
+        Ok(m) if m.is_callable() => Ok(Some(m.unbind())),
+        Ok(m) => Err(format!(
+            "its factory returned a learner whose `{name}` is not a method but {}",
+            describe(&m)
+        )),
+        Err(e) if e.is_instance_of::<PyAttributeError>(obj.py()) => Ok(None),
+        Err(e) => Err(format!("getting `{name}` of its learner raised {e}")),
+    }
+}
+
+/// A value and its type, for messages.
+fn describe(v: &Bound<'_, PyAny>) -> String {
+    let repr = v
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    let ty = v
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    format!("{repr} ({ty})")
+}
+
+impl PyLearner {
+    fn new(name: &str, obj: &Bound<'_, PyAny>) -> Result<Self, String> {
+        let missing = |m: &str| {
+            format!(
+                "its factory returned {}, which has no method `{m}` (a learner has \
+                 choose(state, rng), learn(transition) and policy(state): crl.learners.Learner)",
+                describe(obj)
+            )
+        };
+        let choose_in = method(obj, "choose_in")?;
+        let learn_in = method(obj, "learn_in")?;
+        let with_context = (choose_in.is_some(), learn_in.is_some());
+        let choose = match choose_in {
+            Some(m) => m,
+            None => method(obj, "choose")?.ok_or_else(|| missing("choose"))?,
+        };
+        let learn = match learn_in {
+            Some(m) => m,
+            None => method(obj, "learn")?.ok_or_else(|| missing("learn"))?,
+        };
+        Ok(Self {
+            name: name.to_owned(),
+            choose,
+            learn,
+            with_context,
+            policy: method(obj, "policy")?.ok_or_else(|| missing("policy"))?,
+            values: method(obj, "values")?,
+            numpy: None,
+            log: None,
+        })
+    }
+
+    /// Stop the run with `err`, raised by `method`: noted on the exception, and logged in the
+    /// conformance check.
+    fn fail(&self, py: Python<'_>, method: &str, round: Option<u32>, err: PyErr) -> ! {
+        let at = round.map(|r| format!(", round {r}")).unwrap_or_default();
+        let note = format!(
+            "raised by the Python learner `{}` in {method}{at}",
+            self.name
+        );
+        // `add_note` exists from Python 3.11; older versions go without the note.
+        let _ = err.value(py).call_method1("add_note", (note,));
+        if let Some((log, payoff)) = &self.log {
+            let message = format!("{method} raised {err}");
+            log.lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .push((*payoff, message));
+        }
+        resume_unwind(Box::new(LearnerFailure(err)))
+    }
+
+    /// A return value of the wrong type, as a `TypeError` naming the learner and the method.
+    fn wrong(&self, method: &str, got: &Bound<'_, PyAny>, expected: &str) -> PyErr {
+        PyTypeError::new_err(format!(
+            "learner `{}`: {method} returned {}; expected {expected}",
+            self.name,
+            describe(got)
+        ))
+    }
+
+    fn context<'py>(py: Python<'py>, v: &Vocab, cx: &RoundContext) -> PyResult<Bound<'py, PyAny>> {
+        let partner = match cx.partner {
+            None => py.None().into_bound(py),
+            Some(m) => v
+                .partner
+                .bind(py)
+                .call1((v.actions[m.action.index()].bind(py), m.payoff))?,
+        };
+        v.context.bind(py).call1((cx.round, partner))
+    }
+
+    fn three(&self, py: Python<'_>, method: &str, f: &Py<PyAny>, arg: Option<State>) -> [f64; 3] {
+        let expected = "three numbers (a list, tuple or array)";
+        let r: PyResult<[f64; 3]> = (|| {
+            let out = match arg {
+                Some(s) => f.bind(py).call1((vocab(py)?.states[s.index()].bind(py),))?,
+                None => f.bind(py).call0()?,
+            };
+            out.extract::<[f64; 3]>()
+                .map_err(|_| self.wrong(method, &out, expected))
+        })();
+        r.unwrap_or_else(|e| self.fail(py, method, None, e))
+    }
+}
+
+impl Learner for PyLearner {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn choose(&mut self, state: State, rng: &mut SimRng) -> Action {
+        self.choose_in(state, &RoundContext::default(), rng)
+    }
+
+    fn choose_in(&mut self, state: State, cx: &RoundContext, rng: &mut SimRng) -> Action {
+        let method = if self.with_context.0 {
+            "choose_in"
+        } else {
+            "choose"
+        };
+        Python::attach(|py| {
+            let r: PyResult<Action> = (|| {
+                let v = vocab(py)?;
+                let cell = Py::new(
+                    py,
+                    Rng {
+                        inner: Some(std::mem::replace(rng, SimRng::new(0))),
+                        numpy: self.numpy.take(),
+                    },
+                )?;
+                let st = v.states[state.index()].bind(py);
+                let out = if self.with_context.0 {
+                    let c = Self::context(py, v, cx)?;
+                    self.choose.bind(py).call1((st, c, &cell))
+                } else {
+                    self.choose.bind(py).call1((st, &cell))
+                };
+                // The stream comes back whatever the call did.
+                let mut back = cell.bind(py).try_borrow_mut()?;
+                if let Some(taken) = back.inner.take() {
+                    *rng = taken;
+                }
+                self.numpy = back.numpy.take();
+                drop(back);
+                let out = out?;
+                action_of(&out, v).ok_or_else(|| {
+                    self.wrong(
+                        method,
+                        &out,
+                        "a crl.Action or one of 'go-high', 'go-low', 'none'",
+                    )
+                })
+            })();
+            r.unwrap_or_else(|e| self.fail(py, method, Some(cx.round), e))
+        })
+    }
+
+    fn learn(&mut self, t: &Transition) {
+        self.learn_in(t, &RoundContext::default())
+    }
+
+    fn learn_in(&mut self, t: &Transition, cx: &RoundContext) {
+        let method = if self.with_context.1 {
+            "learn_in"
+        } else {
+            "learn"
+        };
+        Python::attach(|py| {
+            let r: PyResult<()> = (|| {
+                let v = vocab(py)?;
+                let tr = v.transition.bind(py).call1((
+                    v.states[t.prev.index()].bind(py),
+                    v.actions[t.action.index()].bind(py),
+                    t.payoff,
+                    v.states[t.next.index()].bind(py),
+                ))?;
+                if self.with_context.1 {
+                    let c = Self::context(py, v, cx)?;
+                    self.learn.bind(py).call1((tr, c))?;
+                } else {
+                    self.learn.bind(py).call1((tr,))?;
+                }
+                Ok(())
+            })();
+            r.unwrap_or_else(|e| self.fail(py, method, Some(cx.round), e))
+        })
+    }
+
+    fn policy(&self, state: State) -> [f64; 3] {
+        Python::attach(|py| self.three(py, "policy", &self.policy, Some(state)))
+    }
+
+    fn values(&self) -> [f64; 3] {
+        match &self.values {
+            None => [0.0; 3],
+            Some(f) => Python::attach(|py| self.three(py, "values", f, None)),
+        }
+    }
+}
+
+/// The random stream the loop hands a learner's `choose`: the very generator a built-in learner
+/// draws from (`SimRng`, PCG-64 MCG), lent for the call.
+///
+/// Valid only during the call it is handed to; keep `rng.numpy` (a Generator that stays with
+/// the learner for its dyad) rather than the `rng` itself.
+#[pyclass(module = "crl._crl", name = "Rng")]
+pub struct Rng {
+    inner: Option<SimRng>,
+    numpy: Option<Py<PyAny>>,
+}
+
+impl Rng {
+    fn live(&mut self) -> PyResult<&mut SimRng> {
+        self.inner.as_mut().ok_or_else(|| {
+            PyRuntimeError::new_err(
+                "this rng is valid only during the call it was handed to; keep `rng.numpy` \
+                 (which stays with the learner) instead",
+            )
+        })
+    }
+}
+
+#[pymethods]
+impl Rng {
+    /// A float uniform in [0, 1): the same number as `rng.random::<f64>()` in Rust (53 bits).
+    fn random(&mut self) -> PyResult<f64> {
+        Ok(self.live()?.random::<f64>())
+    }
+
+    /// An integer uniform in [0, n), as `rng.random_range(0..n)` in Rust.
+    fn integers(&mut self, n: u64) -> PyResult<u64> {
+        if n == 0 {
+            return Err(PyValueError::new_err("integers(n): n must be at least 1"));
+        }
+        Ok(self.live()?.random_range(0..n))
+    }
+
+    /// The action drawn from `p = [P(go-high), P(go-low), P(none)]` with one `random()`, as the
+    /// built-in learners draw theirs (`crl_adaptive::sample`).
+    fn choice(&mut self, py: Python<'_>, p: [f64; 3]) -> PyResult<Py<PyAny>> {
+        let sum: f64 = p.iter().sum();
+        if p.iter().any(|x| !x.is_finite() || *x < 0.0) || (sum - 1.0).abs() > 1e-9 {
+            return Err(PyValueError::new_err(format!(
+                "choice(p): p = {p:?} is not three probabilities summing to 1"
+            )));
+        }
+        let a = crl_adaptive::sample(&p, self.live()?);
+        Ok(vocab(py)?.actions[a.index()].clone_ref(py))
+    }
+
+    /// A numpy `Generator` for learners that want numpy: made the first time the learner asks
+    /// for it in a dyad, as `numpy.random.default_rng(seed)` with `seed` one 64-bit draw of this
+    /// stream (`next_u64`), then handed back on every later call of the dyad.
+    #[getter]
+    fn numpy(&mut self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Some(g) = &self.numpy {
+            return Ok(g.clone_ref(py));
+        }
+        let seed = self.live()?.next_u64();
+        let g = vocab(py)?.numpy_rng.bind(py).call1((seed,))?.unbind();
+        self.numpy = Some(g.clone_ref(py));
+        Ok(g)
+    }
+
+    fn __repr__(&self) -> &'static str {
+        if self.inner.is_some() {
+            "<crl.Rng: the learner's stream>"
+        } else {
+            "<crl.Rng: returned to the loop>"
+        }
+    }
+}
+
+/// Whether `name` may name a Python learner: letters, digits, `-`, `_`, `.`.
+fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+/// Register the Python learner `name` (see `crl.register_learner`).
+#[pyfunction]
+#[pyo3(signature = (name, factory, params=Vec::new()))]
+fn register_learner(name: String, factory: Bound<'_, PyAny>, params: Vec<String>) -> PyResult<()> {
+    if !valid_name(&name) {
+        return Err(PyValueError::new_err(format!(
+            "learner name {name:?}: use letters, digits, `-`, `_` and `.`"
+        )));
+    }
+    let builtin = Registry::builtin();
+    if builtin.contains(&name) {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` is a built-in learner; a Python learner cannot shadow it (built-in: {})",
+            builtin.names().join(", ")
+        )));
+    }
+    if !factory.is_callable() {
+        return Err(PyTypeError::new_err(format!(
+            "register_learner({name:?}, ...): the factory must be callable as factory(params, \
+             player), not {}",
+            describe(&factory)
+        )));
+    }
+    let entry = Entry {
+        factory: Arc::new(factory.unbind()),
+        keys: params,
+    };
+    // The learner it replaces, if any, is dropped after the lock is released.
+    let old = learners().insert(name, entry);
+    drop(old);
+    Ok(())
+}
+
+/// Remove the Python learner `name`; whether it was registered.
+#[pyfunction]
+fn unregister_learner(name: &str) -> bool {
+    let old = learners().remove(name);
+    old.is_some()
+}
+
+/// The names of the registered Python learners, sorted.
+#[pyfunction]
+fn registered_learners() -> Vec<String> {
+    learners().keys().cloned().collect()
+}
+
+/// The conformance check of `crl::conformance` on the learners `factory` builds: the failures,
+/// as messages (empty when it passes).
+#[pyfunction]
+fn check_learner(factory: Bound<'_, PyAny>, params: Py<PyDict>) -> Vec<String> {
+    let log: Log = Arc::default();
+    let name = factory
+        .getattr("__name__")
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "python-learner".into());
+    let factory = factory.unbind();
+    let result =
+        crl::conformance::check_learner(|cx| build(&name, &factory, cx, Some(&params), Some(&log)));
+    let log = log.lock().unwrap_or_else(PoisonError::into_inner);
+    match result {
+        Ok(()) => Vec::new(),
+        Err(e) => e
+            .failures
+            .iter()
+            .map(|f| match f {
+                Failure::Panicked { payoff } => match log.iter().find(|(p, _)| p == payoff) {
+                    Some((_, m)) => format!("payoff {payoff}: {m}"),
+                    None => f.to_string(),
+                },
+                other => other.to_string(),
+            })
+            .collect(),
+    }
+}
+
+/// Register this module's functions and classes.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Rng>()?;
+    m.add_function(wrap_pyfunction!(register_learner, m)?)?;
+    m.add_function(wrap_pyfunction!(unregister_learner, m)?)?;
+    m.add_function(wrap_pyfunction!(registered_learners, m)?)?;
+    m.add_function(wrap_pyfunction!(check_learner, m)?)?;
+    Ok(())
 }

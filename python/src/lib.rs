@@ -14,5 +14,6 @@ mod learners;
 fn _crl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     api::register(m)?;
+    learners::register(m)?;
     Ok(())
 }
