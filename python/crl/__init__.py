@@ -16,7 +16,6 @@ from typing import Any, Iterable, Optional, Union
 
 from crl._crl import CrlError, __version__
 from crl import _crl
-from crl.learners import Action, Context, Learner, LearnerCheckError, PartnerMove, Rng, State, Transition, check_learner, register_learner, registered_learners, unregister_learner  # noqa: E501
 
 __all__ = ["CrlError", "Result", "__version__", "run"]
 
@@ -86,3 +85,8 @@ def run(
         target = Path(tmp) / "results"
         _crl.run_file(os.fspath(config), os.fspath(target), **kw)
         return _read(target, None)
+
+
+# --- learners in Python (pylearn) -------------------------------------------------------------
+
+from crl.learners import Action, Context, Learner, LearnerCheckError, PartnerMove, Rng, State, Transition, check_learner, register_learner, registered_learners, unregister_learner  # noqa: E402,E501

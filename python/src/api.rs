@@ -2,6 +2,7 @@
 //! runs.
 
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 use crl_cli::args::RunArgs;
 use pyo3::exceptions::PyException;
@@ -44,12 +45,36 @@ fn run_file(
         batch: 1024,
         record: Vec::new(),
     };
-    crate::learners::prepare_run(py, &mut args)?;
+    crate::learners::prepare_run(&mut args);
     let registry = crate::learners::registry();
-    py.detach(|| {
-        crate::learners::guard(|| crl_cli::commands::run_summary(&args, &registry).map(drop))
-    })?
-    .map_err(|e| crate::learners::with_cause(py, CrlError::new_err(e.to_string())))
+    drop(take_python_error());
+    let r = py.detach(|| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            crl_cli::commands::run_summary(&args, &registry).map(drop)
+        }))
+    });
+    if let Some(e) = take_python_error() {
+        return Err(e);
+    }
+    match r {
+        Ok(r) => r.map_err(|e| CrlError::new_err(e.to_string())),
+        Err(p) => std::panic::resume_unwind(p),
+    }
+}
+
+static PENDING: Mutex<Option<PyErr>> = Mutex::new(None);
+
+/// Keep `err`, raised by Python code called during a run, to be raised when the run returns
+/// (the first one of a run is kept).
+pub fn stash_python_error(err: PyErr) {
+    let mut p = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    if p.is_none() {
+        *p = Some(err);
+    }
+}
+
+fn take_python_error() -> Option<PyErr> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner()).take()
 }
 
 /// Register this module's functions and classes.

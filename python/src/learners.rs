@@ -5,22 +5,21 @@
 //! every run from Python, is the built-in one plus one factory per Python learner, each building
 //! a [`PyLearner`]: a [`Learner`] holding the Python object and calling it under
 //! `Python::attach`. A run releases the GIL (`api.rs`), so the loop's threads take it for each
-//! call; [`prepare_run`] makes a run whose conditions name a Python learner single-threaded, so
+//! call; [`threads_for`] makes a run whose conditions name a Python learner single-threaded, so
 //! that they never wait on each other for it.
 //!
 //! A learner draws from the stream the loop hands it: the `&mut SimRng` is moved into an [`Rng`]
 //! for the call and taken back after (no unsafe, no copy of the state left behind). A Python
 //! exception, or a return value of the wrong type, cannot come back through the `Learner`
-//! trait, whose methods do not fail: it unwinds the run with [`resume_unwind`] carrying the
-//! exception ([`LearnerFailure`]; `resume_unwind` skips the panic hook, so nothing is printed),
-//! and [`guard`] at the edge of the run turns it back into the exception, traceback and all. A
-//! factory that raises is a [`LearnerError`] like any factory's refusal (the run's error names
-//! the learner and the exception), with the exception kept for [`with_cause`].
+//! trait, whose methods do not fail: the exception is handed to
+//! [`crate::api::stash_python_error`] and the run is unwound with [`resume_unwind`] (which skips
+//! the panic hook, so nothing is printed); when the run returns, `api.rs` raises the stashed
+//! exception as itself, traceback and all. A factory that raises is stashed the same way and
+//! refuses to build, so the run stops before it starts.
 
-use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::ffi::CString;
-use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::panic::resume_unwind;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use crl::conformance::Failure;
@@ -76,72 +75,49 @@ pub fn python_learners_in(exp: &Experiment) -> Vec<String> {
     named
 }
 
-/// The thread count of a run of `exp` asked to use `threads`: 1 when a condition names a Python
-/// learner (every call into Python takes the GIL), with a `UserWarning` when more were asked
-/// for; `threads` otherwise. The records are the same at any thread count.
-pub fn threads_for(py: Python<'_>, exp: &Experiment, threads: usize) -> PyResult<usize> {
+/// The thread count of a run of `exp` asked to use `threads` (0: one per core): 1 when a
+/// condition names a Python learner (every call into Python takes the GIL), with a
+/// `UserWarning` when more were asked for; `threads` otherwise. The records are the same at any
+/// thread count. Callable with the GIL released (it takes it to warn).
+pub fn threads_for(exp: &Experiment, threads: usize) -> usize {
     if threads == 1 {
-        return Ok(1);
+        return 1;
     }
     let named = python_learners_in(exp);
     if named.is_empty() {
-        return Ok(threads);
+        return threads;
     }
     if threads > 1 {
         let msg = format!(
-            "threads={threads}: a run with a Python learner ({}) runs on one thread (each call into \
-             Python takes the GIL); its results are the same at any thread count",
+            "threads={threads}: a run with a Python learner ({}) runs on one thread (each call \
+             into Python takes the GIL); its results are the same at any thread count",
             named.join(", ")
         );
-        let msg = CString::new(msg).unwrap_or_default();
-        PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 1)?;
+        Python::attach(|py| {
+            let msg = CString::new(msg).unwrap_or_default();
+            // Warnings turned into errors (`-W error`) raise when the run returns.
+            if let Err(e) = PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 2) {
+                crate::api::stash_python_error(e);
+            }
+        });
     }
-    Ok(1)
+    1
 }
 
 /// Make `args` single-threaded when its experiment names a Python learner ([`threads_for`]).
 /// An experiment that does not load is left to the run, which reports it.
-pub fn prepare_run(py: Python<'_>, args: &mut RunArgs) -> PyResult<()> {
+pub fn prepare_run(args: &mut RunArgs) {
     if args.threads == 1 || learners().is_empty() {
-        return Ok(());
+        return;
     }
     let set = crl_cli::commands::preset_first(args.preset.as_deref(), &args.set);
     if let Ok(exp) = Experiment::load(&args.config, &set) {
-        args.threads = threads_for(py, &exp, args.threads)?;
-    }
-    Ok(())
-}
-
-/// The payload a Python learner's failure unwinds the run with: the exception to raise.
-pub struct LearnerFailure(pub PyErr);
-
-thread_local! {
-    /// The exception of the last Python factory that raised on this thread (a run checks its
-    /// learners on the calling thread first, so a factory's exception is found here).
-    static FACTORY_ERROR: RefCell<Option<PyErr>> = const { RefCell::new(None) };
-}
-
-/// Run `f` (a run, a check), turning a Python learner's failure inside it back into its
-/// exception. Any other panic carries on unwinding.
-pub fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
-    FACTORY_ERROR.with_borrow_mut(|e| *e = None);
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(t) => Ok(t),
-        Err(payload) => match payload.downcast::<LearnerFailure>() {
-            Ok(failure) => Err(failure.0),
-            Err(other) => resume_unwind(other),
-        },
+        args.threads = threads_for(&exp, args.threads);
     }
 }
 
-/// `err` with the exception of the Python factory that made the run fail as its `__cause__`,
-/// if one did.
-pub fn with_cause(py: Python<'_>, err: PyErr) -> PyErr {
-    if let Some(cause) = FACTORY_ERROR.with_borrow_mut(Option::take) {
-        err.set_cause(py, Some(cause));
-    }
-    err
-}
+/// The payload a Python learner's failure unwinds the run with (its exception is stashed).
+struct LearnerFailure;
 
 /// The Python side's vocabulary (`crl.learners`), imported once.
 struct Vocab {
@@ -239,7 +215,16 @@ fn build(
         })();
         let obj = made.map_err(|e| {
             let message = format!("its factory raised {e}");
-            FACTORY_ERROR.with_borrow_mut(|slot| *slot = Some(e));
+            let player = cx.player + 1;
+            note(
+                py,
+                &e,
+                format!("raised by the factory of the Python learner `{name}` (player {player})"),
+            );
+            // In the conformance check the failure is its message; in a run, the exception.
+            if log.is_none() {
+                crate::api::stash_python_error(e);
+            }
             LearnerError::Other(message)
         })?;
         let learner = PyLearner::new(name, &obj).map_err(LearnerError::Other)?;
@@ -278,6 +263,12 @@ fn method(obj: &Bound<'_, PyAny>, name: &str) -> Result<Option<Py<PyAny>>, Strin
         Err(e) if e.is_instance_of::<PyAttributeError>(obj.py()) => Ok(None),
         Err(e) => Err(format!("getting `{name}` of its learner raised {e}")),
     }
+}
+
+/// Add `text` to the notes of the exception `err` (`add_note` exists from Python 3.11; older
+/// versions go without the note).
+fn note(py: Python<'_>, err: &PyErr, text: String) {
+    let _ = err.value(py).call_method1("add_note", (text,));
 }
 
 /// A value and its type, for messages.
@@ -330,19 +321,24 @@ impl PyLearner {
     /// conformance check.
     fn fail(&self, py: Python<'_>, method: &str, round: Option<u32>, err: PyErr) -> ! {
         let at = round.map(|r| format!(", round {r}")).unwrap_or_default();
-        let note = format!(
-            "raised by the Python learner `{}` in {method}{at}",
-            self.name
+        note(
+            py,
+            &err,
+            format!(
+                "raised by the Python learner `{}` in {method}{at}",
+                self.name
+            ),
         );
-        // `add_note` exists from Python 3.11; older versions go without the note.
-        let _ = err.value(py).call_method1("add_note", (note,));
-        if let Some((log, payoff)) = &self.log {
-            let message = format!("{method} raised {err}");
-            log.lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .push((*payoff, message));
+        match &self.log {
+            Some((log, payoff)) => {
+                let message = format!("{method} raised {err}");
+                log.lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .push((*payoff, message));
+            }
+            None => crate::api::stash_python_error(err),
         }
-        resume_unwind(Box::new(LearnerFailure(err)))
+        resume_unwind(Box::new(LearnerFailure))
     }
 
     /// A return value of the wrong type, as a `TypeError` naming the learner and the method.
