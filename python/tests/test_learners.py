@@ -102,6 +102,47 @@ def test_a_python_mirror_of_the_random_learner_writes_the_random_learners_record
     assert len(python.rounds) == 2 * 6 * 25
 
 
+class ActorCritic:
+    """The paper's actor-critic (crl_adaptive::ActorCritic) in Python, with its default constants
+    (gamma 0.40, eta 0.15, delta 0.45) and the same floating-point operations in the same order:
+    V(s), C(a, s) from 0; e = r + gamma V(s_t) - V(s_t-1); V += eta e; C = max(C + delta e, 0);
+    P(a | s) = (C(a, s) + 1) / (sum_a C(a, s) + 3)."""
+
+    gamma, eta, delta = 0.40, 0.15, 0.45
+
+    def __init__(self, params, player):
+        self.v = {s: 0.0 for s in crl.State}
+        self.c = {s: [0.0, 0.0, 0.0] for s in crl.State}
+
+    def choose(self, state, rng):
+        return rng.choice(self.policy(state))
+
+    def learn(self, t):
+        e = t.payoff + self.gamma * self.v[t.next] - self.v[t.prev]
+        self.v[t.prev] += self.eta * e
+        i = list(crl.Action).index(t.action)
+        self.c[t.prev][i] = max(self.c[t.prev][i] + self.delta * e, 0.0)
+
+    def policy(self, state):
+        c = self.c[state]
+        denom = c[0] + c[1] + c[2] + 3.0
+        return [(c[0] + 1.0) / denom, (c[1] + 1.0) / denom, (c[2] + 1.0) / denom]
+
+    def values(self):
+        return [self.v[s] for s in crl.State]
+
+
+def test_a_python_mirror_of_the_actor_critic_writes_the_actor_critics_records(tmp_path):
+    # Learning from the transitions handed in, and `values()`, reach policies.csv bit for bit.
+    crl.register_learner("py-actor-critic", ActorCritic)
+    builtin = outputs(crl.run(experiment(tmp_path, "actor-critic"), out=tmp_path / "rs").path)
+    python = outputs(crl.run(experiment(tmp_path, "py-actor-critic"), out=tmp_path / "py").path)
+    assert builtin["rounds.csv"] == python["rounds.csv"]
+    for f in FILES:
+        assert builtin[f] == python[f].replace(b"py-actor-critic", b"actor-critic"), f
+    assert crl.check_learner(ActorCritic) is None
+
+
 def test_runs_with_a_python_learner_are_deterministic_and_single_threaded(tmp_path):
     class NumpyLearner:
         """Draws from `rng.numpy`, the Generator that stays with the learner for its dyad."""
