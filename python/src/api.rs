@@ -45,9 +45,9 @@ fn run_file(
         batch: 1024,
         record: Vec::new(),
     };
+    drop(take_python_error());
     crate::learners::prepare_run(&mut args);
     let registry = crate::learners::registry();
-    drop(take_python_error());
     let r = py.detach(|| {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             crl_cli::commands::run_summary(&args, &registry).map(drop)

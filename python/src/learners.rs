@@ -126,7 +126,6 @@ struct Vocab {
     transition: Py<PyAny>,
     context: Py<PyAny>,
     partner: Py<PyAny>,
-    numpy_rng: Py<PyAny>,
 }
 
 static VOCAB: PyOnceLock<Vocab> = PyOnceLock::new();
@@ -149,7 +148,6 @@ fn vocab(py: Python<'_>) -> PyResult<&'static Vocab> {
             transition: m.getattr("Transition")?.unbind(),
             context: m.getattr("Context")?.unbind(),
             partner: m.getattr("PartnerMove")?.unbind(),
-            numpy_rng: py.import("numpy.random")?.getattr("default_rng")?.unbind(),
         })
     })
 }
@@ -529,7 +527,11 @@ impl Rng {
             return Ok(g.clone_ref(py));
         }
         let seed = self.live()?.next_u64();
-        let g = vocab(py)?.numpy_rng.bind(py).call1((seed,))?.unbind();
+        // numpy is imported by the first learner that asks for it.
+        let g = py
+            .import("numpy.random")?
+            .call_method1("default_rng", (seed,))?
+            .unbind();
         self.numpy = Some(g.clone_ref(py));
         Ok(g)
     }
