@@ -237,11 +237,14 @@ fn build(
 pub struct PyLearner {
     /// The registered name, written in outputs.
     name: String,
-    /// `choose`, or `choose_in` when the learner has it (`with_context.0`).
+    /// `choose`, or `choose_in` when the learner has it (`choose_in`).
     choose: Py<PyAny>,
-    /// `learn`, or `learn_in` when the learner has it (`with_context.1`).
+    /// Whether `choose` is the learner's `choose_in(state, context, rng)`.
+    choose_in: bool,
+    /// `learn`, or `learn_in` when the learner has it (`learn_in`).
     learn: Py<PyAny>,
-    with_context: (bool, bool),
+    /// Whether `learn` is the learner's `learn_in(transition, context)`.
+    learn_in: bool,
     policy: Py<PyAny>,
     values: Option<Py<PyAny>>,
     /// The learner's numpy Generator (`rng.numpy`), once it has asked for it.
@@ -294,7 +297,7 @@ impl PyLearner {
         };
         let choose_in = method(obj, "choose_in")?;
         let learn_in = method(obj, "learn_in")?;
-        let with_context = (choose_in.is_some(), learn_in.is_some());
+        let (has_choose_in, has_learn_in) = (choose_in.is_some(), learn_in.is_some());
         let choose = match choose_in {
             Some(m) => m,
             None => method(obj, "choose")?.ok_or_else(|| missing("choose"))?,
@@ -306,8 +309,9 @@ impl PyLearner {
         Ok(Self {
             name: name.to_owned(),
             choose,
+            choose_in: has_choose_in,
             learn,
-            with_context,
+            learn_in: has_learn_in,
             policy: method(obj, "policy")?.ok_or_else(|| missing("policy"))?,
             values: method(obj, "values")?,
             numpy: None,
@@ -383,7 +387,7 @@ impl Learner for PyLearner {
     }
 
     fn choose_in(&mut self, state: State, cx: &RoundContext, rng: &mut SimRng) -> Action {
-        let method = if self.with_context.0 {
+        let method = if self.choose_in {
             "choose_in"
         } else {
             "choose"
@@ -399,7 +403,7 @@ impl Learner for PyLearner {
                     },
                 )?;
                 let st = v.states[state.index()].bind(py);
-                let out = if self.with_context.0 {
+                let out = if self.choose_in {
                     let c = Self::context(py, v, cx)?;
                     self.choose.bind(py).call1((st, c, &cell))
                 } else {
@@ -430,11 +434,7 @@ impl Learner for PyLearner {
     }
 
     fn learn_in(&mut self, t: &Transition, cx: &RoundContext) {
-        let method = if self.with_context.1 {
-            "learn_in"
-        } else {
-            "learn"
-        };
+        let method = if self.learn_in { "learn_in" } else { "learn" };
         Python::attach(|py| {
             let r: PyResult<()> = (|| {
                 let v = vocab(py)?;
@@ -444,7 +444,7 @@ impl Learner for PyLearner {
                     t.payoff,
                     v.states[t.next.index()].bind(py),
                 ))?;
-                if self.with_context.1 {
+                if self.learn_in {
                     let c = Self::context(py, v, cx)?;
                     self.learn.bind(py).call1((tr, c))?;
                 } else {
