@@ -1,8 +1,10 @@
 """crl: the embodied CRL model of Freire et al. playing the Battle of the Exes, from Python.
 
 The physics, the reactive layer and the loop run in Rust (the `crl._crl` extension module);
-`crl.run` runs an experiment file exactly as `crl run` does and returns its results as pandas
-DataFrames.
+`crl.run` runs an experiment (a file, or a dict of the same shape) exactly as `crl run` does and
+returns its results as pandas DataFrames; `crl.check` and `crl.resolved` check it as `crl check`
+does; `crl.studies` runs the studies as `crl paper` etc. do. Errors raise `crl.CrlError` (or one
+of its subclasses) with the message `crl` prints.
 """
 
 from __future__ import annotations
@@ -12,12 +14,45 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Optional, Union
+from typing import Any, Iterable, Mapping, Optional, Union
 
-from crl._crl import CrlError, __version__
 from crl import _crl
+from crl._crl import ConfigError, CrlError, LearnerError, ResultsError, __version__
 
-__all__ = ["CrlError", "Result", "__version__", "run"]
+__all__ = [
+    "ConfigError",
+    "CrlError",
+    "LearnerError",
+    "Result",
+    "ResultsError",
+    "__version__",
+    "check",
+    "resolved",
+    "run",
+    "studies",
+]
+
+# --- runs, checks and results (pyapi) ---------------------------------------------------------
+
+#: An experiment: the path of an experiment file, or a dict of the same shape.
+Config = Union[str, os.PathLike, Mapping[str, Any]]
+
+
+def _config(config: Config) -> Any:
+    """A path as a string, a dict as it is (the extension converts it value by value)."""
+    if isinstance(config, Mapping):
+        return dict(config)
+    return os.fspath(config)
+
+
+def _table(out: Path, name: str):
+    """`out/NAME.csv` (or `NAME.parquet`) as a DataFrame."""
+    import pandas as pd
+
+    parquet = out / f"{name}.parquet"
+    if parquet.exists():
+        return pd.read_parquet(parquet)
+    return pd.read_csv(out / f"{name}.csv")
 
 
 @dataclass
@@ -27,7 +62,7 @@ class Result:
     `rounds`, `dyads` and `policies` are pandas DataFrames of `rounds.csv`, `dyads.csv` and
     `policies.csv` (every column in docs/data.md); `summary` is `summary.json` as a dict; `path` is
     the results directory when `run` was given `out`, else None (the files were in a temporary
-    directory, now removed).
+    directory, now removed); `manifest` is `manifest.json` as a dict.
     """
 
     rounds: Any
@@ -37,14 +72,18 @@ class Result:
     path: Optional[Path] = None
     manifest: dict = field(default_factory=dict)
 
+    @classmethod
+    def read(cls, directory: Union[str, os.PathLike]) -> "Result":
+        """The results directory `directory` (complete: with its `manifest.json`) read back."""
+        directory = Path(directory)
+        return _read(directory, directory)
+
 
 def _read(out: Path, path: Optional[Path]) -> Result:
-    import pandas as pd
-
     return Result(
-        rounds=pd.read_csv(out / "rounds.csv"),
-        dyads=pd.read_csv(out / "dyads.csv"),
-        policies=pd.read_csv(out / "policies.csv"),
+        rounds=_table(out, "rounds"),
+        dyads=_table(out, "dyads"),
+        policies=_table(out, "policies"),
         summary=json.loads((out / "summary.json").read_text()),
         path=path,
         manifest=json.loads((out / "manifest.json").read_text()),
@@ -52,7 +91,7 @@ def _read(out: Path, path: Optional[Path]) -> Result:
 
 
 def run(
-    config: Union[str, os.PathLike],
+    config: Config,
     *,
     set: Optional[Iterable[str]] = None,
     dyads: Optional[int] = None,
@@ -62,12 +101,19 @@ def run(
     out: Optional[Union[str, os.PathLike]] = None,
     force: bool = False,
 ) -> Result:
-    """Run an experiment file as `crl run CONFIG` does and return its results.
+    """Run an experiment as `crl run CONFIG` does and return its results.
 
-    `set` takes the `--set KEY=VALUE` strings, `dyads`, `seed`, `threads` and `preset` the flags of
-    the same names. With `out`, the results directory is written there (the same files, manifest
-    and guarantees as `crl run --out`); without it, in a temporary directory that is removed.
-    Errors raise `crl.CrlError` with the message `crl run` prints.
+    `config` is an experiment file's path or a dict of the same shape (named `<dict>` in
+    messages; its relative paths resolve against the working directory). `set` takes the
+    `--set KEY=VALUE` strings, `dyads`, `seed`, `threads` and `preset` the flags of the same
+    names. With `out`, the results directory is written there (the same files, manifest and
+    guarantees as `crl run --out`; `force` as `--force`); without it, in a temporary directory
+    that is removed. The run releases the GIL.
+
+    Raises `ConfigError` (a bad file, key, value or flag; also a `ValueError`), `LearnerError`
+    (a learner that cannot be built), `ResultsError` (`out` holds results and `force` is not
+    given, and the like) or `CrlError`, each with the message `crl run` prints; an exception
+    raised by a Python learner during the run is raised as itself.
     """
     kw = dict(
         set=list(set or []),
@@ -79,9 +125,40 @@ def run(
     )
     if out is not None:
         out = Path(out)
-        _crl.run_file(os.fspath(config), os.fspath(out), **kw)
+        _crl.run(_config(config), os.fspath(out), **kw)
         return _read(out, out)
     with tempfile.TemporaryDirectory(prefix="crl-run-") as tmp:
         target = Path(tmp) / "results"
-        _crl.run_file(os.fspath(config), os.fspath(target), **kw)
+        _crl.run(_config(config), os.fspath(target), **kw)
         return _read(target, None)
+
+
+def check(
+    config: Config,
+    *,
+    set: Optional[Iterable[str]] = None,
+    preset: Optional[str] = None,
+) -> None:
+    """Check an experiment as `crl check CONFIG` does: return None, or raise what `crl run`
+    would refuse before it starts (the exceptions of `run`, with the messages `crl check`
+    prints)."""
+    _crl.check(_config(config), set=list(set or []), preset=preset)
+
+
+def resolved(
+    config: Config,
+    *,
+    set: Optional[Iterable[str]] = None,
+    preset: Optional[str] = None,
+) -> dict:
+    """The resolved configuration of an experiment as a dict: every value in force, defaults
+    filled in, as `crl check CONFIG --print` prints it (that TOML read as a dict). It is checked
+    first, as `check` does. Its relative paths (`humans.table`) are as the file gives them."""
+    return _crl.check(_config(config), set=list(set or []), preset=preset, resolved=True)
+
+
+from crl import studies  # noqa: E402  (the studies build on Result)
+
+# --- learners in Python (pylearn) -------------------------------------------------------------
+
+# --- environments (pyenv) ---------------------------------------------------------------------

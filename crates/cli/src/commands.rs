@@ -33,9 +33,19 @@ pub fn run(a: &RunArgs, registry: &Registry) -> Result<(), CliError> {
 /// What `crl run` does, returning the summary instead of printing it (the Python package's
 /// `crl.run` calls this).
 pub fn run_summary(a: &RunArgs, registry: &Registry) -> Result<crl::summary::Summary, CliError> {
-    let config = &a.config;
     let set = preset_first(a.preset.as_deref(), &a.set);
-    let mut exp = Experiment::load(config, &set)?;
+    let exp = Experiment::load(&a.config, &set)?;
+    run_loaded(a, exp, registry)
+}
+
+/// [`run_summary`] of an experiment already loaded with `a`'s `--preset` and `--set` (the Python
+/// package loads a dict this way); `a.config` names it in messages.
+pub fn run_loaded(
+    a: &RunArgs,
+    mut exp: Experiment,
+    registry: &Registry,
+) -> Result<crl::summary::Summary, CliError> {
+    let config = &a.config;
     if let Some(s) = a.seed {
         exp.experiment.seed = s;
     }
@@ -203,16 +213,7 @@ pub fn check(a: &CheckArgs, registry: &Registry) -> Result<(), CliError> {
     let config = &a.config;
     let set = preset_first(a.preset.as_deref(), &a.set);
     let exp = Experiment::load(config, &set)?;
-    check_learners(&exp, registry, config)?;
-    crl::run::validate_jobs(
-        &crl::run::jobs_of(&exp),
-        exp.human_table().as_deref(),
-        registry,
-    )
-    .map_err(|source| CliError::Check {
-        file: config.clone(),
-        source: Box::new(source),
-    })?;
+    check_loaded(&exp, config, registry)?;
     if a.print {
         return say(&exp.to_toml());
     }
@@ -221,6 +222,21 @@ pub fn check(a: &CheckArgs, registry: &Registry) -> Result<(), CliError> {
         config.display(),
         exp.conditions.len()
     ))
+}
+
+/// What `crl check` checks in an experiment already loaded (the Python package's `crl.check`);
+/// `config` names it in messages.
+pub fn check_loaded(exp: &Experiment, config: &Path, registry: &Registry) -> Result<(), CliError> {
+    check_learners(exp, registry, config)?;
+    crl::run::validate_jobs(
+        &crl::plan::jobs_of(exp),
+        exp.human_table().as_deref(),
+        registry,
+    )
+    .map_err(|source| CliError::Check {
+        file: config.to_owned(),
+        source: Box::new(source),
+    })
 }
 
 /// Build one pair of agents per condition with `registry`, so that an unknown learner or a bad
