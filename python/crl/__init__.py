@@ -55,7 +55,11 @@ def _table(out: Path, name: str):
     return pd.read_csv(out / f"{name}.csv")
 
 
-@dataclass
+#: The metrics of `summary.json`, in the report's order (docs/model.md).
+_METRICS = ("efficiency", "fairness", "stability", "stability_by_dyad", "adaptive_reliance")
+
+
+@dataclass(repr=False)
 class Result:
     """The results of one run: the files of `crl run` read back.
 
@@ -71,6 +75,49 @@ class Result:
     summary: dict
     path: Optional[Path] = None
     manifest: dict = field(default_factory=dict)
+
+    def summary_frame(self):
+        """The summary as a tidy DataFrame: one row per condition (the model's, then the humans')
+        and metric, with its `mean`, `se` (the population SE of Hawkins & Goldstone's analysis)
+        and `n` (the sample each metric uses: dyads, pooled surprisal values, agents; see
+        report.md). A metric without a sample (the humans' adaptive reliance) has no row."""
+        import pandas as pd
+
+        rows = []
+        for c in self.summary.get("conditions", []):
+            for metric in _METRICS:
+                m = c.get(metric)
+                if not isinstance(m, dict) or not m.get("n"):
+                    continue  # no sample: the humans' adaptive reliance
+                rows.append(
+                    {
+                        "condition": c["name"],
+                        "model": c["model"],
+                        "mode": c["mode"],
+                        "payoff_high": c["payoff"]["high"],
+                        "payoff_low": c["payoff"]["low"],
+                        "metric": metric,
+                        "mean": m["mean"],
+                        "se": m["se"],
+                        "n": m["n"],
+                    }
+                )
+        columns = ["condition", "model", "mode", "payoff_high", "payoff_low", "metric", "mean",
+                   "se", "n"]
+        return pd.DataFrame(rows, columns=columns)
+
+    def __repr__(self) -> str:
+        frame = self.summary_frame()
+        where = f" in {self.path}" if self.path is not None else ""
+        head = (f"Result({self.summary.get('experiment', '?')!r}, seed "
+                f"{self.summary.get('seed', '?')}{where}: {len(self.dyads)} dyads, "
+                f"{len(self.rounds)} rounds)")
+        if frame.empty:
+            return head
+        table = frame.pivot_table(index="condition", columns="metric", values="mean",
+                                  sort=False)
+        table = table[[m for m in _METRICS if m in table.columns]]
+        return f"{head}\n{table.to_string(float_format=lambda x: f'{x:.3f}')}"
 
     @classmethod
     def read(cls, directory: Union[str, os.PathLike]) -> "Result":

@@ -63,3 +63,18 @@ def test_a_dict_with_another_value_runs_that_value(tmp_path, monkeypatch):
     b = crl.run("paper.toml", dyads=1, seed=11)
     pd.testing.assert_frame_equal(a.rounds, b.rounds)
     assert a.manifest["config_hash"] == b.manifest["config_hash"]
+
+
+def test_summary_frame_holds_every_metric_of_the_summary():
+    r = crl.run(PAPER, dyads=2)
+    f = r.summary_frame()
+    by = {(row.condition, row.metric): row for row in f.itertuples()}
+    for c in r.summary["conditions"]:
+        for metric in ["efficiency", "fairness", "stability", "stability_by_dyad"]:
+            row = by[(c["name"], metric)]
+            assert (row.mean, row.se, row.n) == (c[metric]["mean"], c[metric]["se"], c[metric]["n"])
+    # The humans have no adaptive layer, so no adaptive reliance.
+    assert not any(m == "adaptive_reliance" and c.startswith("human-") for c, m in by)
+    # Four model and four human conditions.
+    assert f["condition"].nunique() == 8
+    assert "high-dynamic" in repr(r) and "efficiency" in repr(r)
