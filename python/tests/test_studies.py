@@ -50,3 +50,19 @@ def test_a_study_flag_the_cli_refuses_raises_config_error(tmp_path, crl_bin):
     with pytest.raises(crl.ConfigError) as e:
         crl.studies.paper(dyads=1, out=tmp_path / "p", set=["body.dt=-1"])
     assert str(e.value) == p.stderr[len("error: "):].rstrip("\n")
+
+
+def test_sensitivity_takes_the_cli_flags_and_reads_its_indices(tmp_path, crl_bin):
+    # The estimators on the Ishigami function (a = 7, b = 0.1), whose Sobol indices are known:
+    # S1 = (0.3139, 0.4424, 0), ST = (0.5576, 0.4424, 0.2437).
+    kw = dict(function="ishigami", method="sobol", samples=1024, bootstrap=20, design_seed=3)
+    s = crl.studies.sensitivity(out=tmp_path / "py", **kw)
+    p = cli(crl_bin, "sensitivity", "--function", "ishigami", "--method", "sobol", "--samples",
+            "1024", "--bootstrap", "20", "--design-seed", "3", "--out", tmp_path / "cli")
+    assert p.returncode == 0, p.stderr
+    assert files_of(tmp_path / "py") == files_of(tmp_path / "cli")
+    ix = s.tables["indices"].set_index("factor")
+    for factor, s1, st in [("x1", 0.3139, 0.5576), ("x2", 0.4424, 0.4424), ("x3", 0.0, 0.2437)]:
+        assert abs(ix.loc[factor, "S1"] - s1) < 0.06, factor
+        assert abs(ix.loc[factor, "ST"] - st) < 0.06, factor
+    assert [f.suffix for f in s.figures] == [".svg"]
