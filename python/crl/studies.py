@@ -106,9 +106,14 @@ class Study:
         return cls(task, path, Runs(path), tables, figures, summary)
 
 
+def _text(v: Any) -> str:
+    return os.fspath(v) if isinstance(v, os.PathLike) else str(v)
+
+
 def _flags(**kw: Any) -> List[str]:
-    """Keyword arguments as the command line's flags: `design_seed=1` is `--design-seed 1`, a
-    true bool a bare flag, a list one flag per item; None and False are left out."""
+    """Keyword arguments as the command line's flags: `design_seed=1` is `--design-seed=1`, a
+    true bool a bare flag, a list one flag per item; None and False are left out. (`--flag=VALUE`,
+    so that a value starting with `-` is read as the value.)"""
     flags: List[str] = []
     for k, v in kw.items():
         if v is None or v is False:
@@ -117,10 +122,9 @@ def _flags(**kw: Any) -> List[str]:
         if v is True:
             flags.append(flag)
         elif isinstance(v, (list, tuple)):
-            for x in v:
-                flags += [flag, os.fspath(x) if isinstance(x, os.PathLike) else str(x)]
+            flags += [f"{flag}={_text(x)}" for x in v]
         else:
-            flags += [flag, os.fspath(v) if isinstance(v, os.PathLike) else str(v)]
+            flags.append(f"{flag}={_text(v)}")
     return flags
 
 

@@ -440,35 +440,13 @@ fn check<'py>(
 /// sensitivity; `flags` the command line's flags after it), from the working directory, and
 /// return its results folder.
 #[pyfunction]
-fn study(py: Python<'_>, task: &str, flags: Vec<String>) -> PyResult<PathBuf> {
-    use clap::Parser;
-    use crl_cli::Command;
-    let argv = ["crl", task, "--quiet"]
-        .into_iter()
-        .map(String::from)
-        .chain(flags);
-    let cli = crl_cli::Cli::try_parse_from(argv)
-        .map_err(|e| raise(py, Kind::Config, e.to_string().trim_end().to_string()))?;
+fn study(py: Python<'_>, task: &str, mut flags: Vec<String>) -> PyResult<PathBuf> {
+    flags.push("--quiet".into());
     let env = crl_cli::StudyEnv::current().map_err(|e| to_py(py, &e))?;
-    let common = match &cli.command {
-        Command::Paper(a) | Command::Ablate(a) | Command::Sweep(a) => a,
-        Command::Conventions(a) => &a.common,
-        Command::Sensitivity(a) => &a.common,
-        _ => {
-            return Err(raise(
-                py,
-                Kind::Config,
-                format!("`{task}` is not a study (paper, ablate, sweep, conventions, sensitivity)"),
-            ));
-        }
-    };
-    // The folder the study writes, as `crl_cli::study` chooses it (a `--set` grid sweep has its
-    // own default).
-    let grid = task == "sweep" && common.set.iter().any(|s| s.contains(','));
-    let folder = if grid { "sweep-grid" } else { task };
-    let out = crl_cli::study::options(folder, common, &env, grid).out;
+    let (command, out) =
+        crl_cli::commands::parse_study(task, &flags, &env).map_err(|e| to_py(py, &e))?;
     let registry = crate::learners::registry();
-    detached(py, || crl_cli::dispatch(cli.command, &registry))?;
+    detached(py, || crl_cli::dispatch(command, &registry))?;
     Ok(out)
 }
 

@@ -66,3 +66,12 @@ def test_sensitivity_takes_the_cli_flags_and_reads_its_indices(tmp_path, crl_bin
         assert abs(ix.loc[factor, "S1"] - s1) < 0.06, factor
         assert abs(ix.loc[factor, "ST"] - st) < 0.06, factor
     assert [f.suffix for f in s.figures] == [".svg"]
+
+
+def test_a_study_flag_clap_refuses_raises_config_error_with_its_message(tmp_path, crl_bin):
+    p = cli(crl_bin, "paper", "--dyads=-1", "--out", tmp_path / "c", "--quiet")
+    assert p.returncode == 64
+    with pytest.raises(crl.ConfigError) as e:
+        crl.studies.paper(dyads=-1, out=tmp_path / "p")
+    assert str(e.value) == p.stderr[len("error: "):].rstrip("\n")
+    assert "'-1'" in str(e.value) and "--dyads" in str(e.value)

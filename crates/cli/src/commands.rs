@@ -278,3 +278,35 @@ pub fn check_learners(
     }
     Ok(())
 }
+
+/// A study's command line, `crl TASK FLAGS...` (`task`: paper, ablate, sweep, conventions or
+/// sensitivity), parsed as the binary parses it, with the folder the study will write (its
+/// `--out`, else the default of [`crate::study::options`]; a `--set` grid sweep has its own):
+/// the Python package's `crl.studies` runs the command with [`crate::dispatch`].
+pub fn parse_study(
+    task: &str,
+    flags: &[String],
+    env: &crate::StudyEnv,
+) -> Result<(crate::Command, PathBuf), CliError> {
+    use clap::Parser;
+    let argv = ["crl", task].into_iter().map(String::from);
+    let cli = crate::Cli::try_parse_from(argv.chain(flags.iter().cloned())).map_err(|e| {
+        let text = e.to_string();
+        let text = text.trim_end();
+        CliError::Flag(text.strip_prefix("error: ").unwrap_or(text).to_string())
+    })?;
+    let common = match &cli.command {
+        crate::Command::Paper(a) | crate::Command::Ablate(a) | crate::Command::Sweep(a) => a,
+        crate::Command::Conventions(a) => &a.common,
+        crate::Command::Sensitivity(a) => &a.common,
+        _ => {
+            return Err(CliError::Flag(format!(
+                "`{task}` is not a study (paper, ablate, sweep, conventions, sensitivity)"
+            )));
+        }
+    };
+    let grid = task == "sweep" && common.set.iter().any(|s| s.contains(','));
+    let folder = if grid { "sweep-grid" } else { task };
+    let out = crate::study::options(folder, common, env, grid).out;
+    Ok((cli.command, out))
+}
