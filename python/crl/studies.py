@@ -30,7 +30,7 @@ class Runs(Mapping):
 
     The name of a run in the study's folder itself is its experiment's name (`paper`,
     `ablation`, `sweep`); a run in a subfolder is named by its path in the folder
-    (`runs/p0000-s1/paper` in a sensitivity study).
+    (`runs/p0001-s1/paper` in a sensitivity study).
     """
 
     def __init__(self, out: Path):

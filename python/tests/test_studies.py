@@ -75,3 +75,17 @@ def test_a_study_flag_clap_refuses_raises_config_error_with_its_message(tmp_path
         crl.studies.paper(dyads=-1, out=tmp_path / "p")
     assert str(e.value) == p.stderr[len("error: "):].rstrip("\n")
     assert "'-1'" in str(e.value) and "--dyads" in str(e.value)
+
+
+def test_a_sensitivity_design_gives_every_run_by_its_folder(tmp_path):
+    # A Latin hypercube of 2 points, 1 seed: each point one run per experiment of the design
+    # file (paper, ablation, sweep), in runs/pNNNN-sS/NAME.
+    s = crl.studies.sensitivity(method="lhs", samples=2, seeds="1", dyads=1, out=tmp_path)
+    assert list(s.runs) == [f"runs/p000{p}-s1/{e}" for p in (1, 2)
+                            for e in ("ablation", "paper", "sweep")]
+    assert len(s.tables["replicates"]) == 2 and len(s.tables["design"]) == 2
+    for name in s.runs:
+        r = s.runs[name]
+        assert len(r.dyads) == len(r.summary["conditions"]) - sum(
+            c["model"] == "human" for c in r.summary["conditions"])
+    assert s.summary["cost"]["runs"] == 6
