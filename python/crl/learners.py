@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, List, Mapping, Optional, Protocol, Sequence, Union
 
 from crl import _crl
-from crl._crl import CrlError, Rng
+from crl._crl import LearnerError, Rng
 
 __all__ = [
     "Action",
@@ -178,7 +178,7 @@ Factory = Callable[[Mapping[str, Any], int], Any]
 """`factory(params, player) -> learner`."""
 
 
-class LearnerCheckError(CrlError):
+class LearnerCheckError(LearnerError):
     """A learner failed the conformance check: `failures` lists every failure found.
 
     At most one failure per payoff of the check (high payoffs 1, 2, 4, 8, 16, 32; low 1).

@@ -26,7 +26,6 @@ use crl::conformance::Failure;
 use crl::registry::{LearnerContext, LearnerError};
 use crl::{Experiment, Registry};
 use crl_adaptive::{Action, Learner, RoundContext, SimRng, State, Transition};
-use crl_cli::args::RunArgs;
 use pyo3::exceptions::{
     PyAttributeError, PyRuntimeError, PyTypeError, PyUserWarning, PyValueError,
 };
@@ -102,18 +101,6 @@ pub fn threads_for(exp: &Experiment, threads: usize) -> usize {
         });
     }
     1
-}
-
-/// Make `args` single-threaded when its experiment names a Python learner ([`threads_for`]).
-/// An experiment that does not load is left to the run, which reports it.
-pub fn prepare_run(args: &mut RunArgs) {
-    if args.threads == 1 || learners().is_empty() {
-        return;
-    }
-    let set = crl_cli::commands::preset_first(args.preset.as_deref(), &args.set);
-    if let Ok(exp) = Experiment::load(&args.config, &set) {
-        args.threads = threads_for(&exp, args.threads);
-    }
 }
 
 /// The payload a Python learner's failure unwinds the run with (its exception is stashed).
