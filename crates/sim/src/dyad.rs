@@ -10,6 +10,7 @@ use crl_body::{Pose, Reads};
 use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy};
 use crl_reactive::{Inhibition, ReactiveController};
 use rand::Rng;
+use std::borrow::Cow;
 
 use crate::agent::{Agent, StepObserver};
 use crate::seed::{self, SimRng, Stream};
@@ -150,7 +151,9 @@ fn own_state(r: &Resolution, player: usize) -> State {
 /// choices, replays, learning, the records). The plays themselves are stepped by the caller,
 /// one dyad at a time ([`crate::simulate_dyad`]) or many side by side (`crate::lanes`).
 pub(crate) struct DyadRun<'w> {
-    world: &'w World,
+    /// Borrowed by the lane loop; owned by a [`crate::stepper::Session`] that outlives its
+    /// caller's world (an environment held by Python).
+    pub(crate) world: Cow<'w, World>,
     pub(crate) agents: [Agent; 2],
     rounds: u32,
     dyad: u32,
@@ -172,6 +175,27 @@ pub(crate) struct DyadRun<'w> {
 impl<'w> DyadRun<'w> {
     pub(crate) fn new(
         world: &'w World,
+        agents: [Agent; 2],
+        rounds: u32,
+        dyad: u32,
+        seed: u64,
+    ) -> Self {
+        Self::with_world(Cow::Borrowed(world), agents, rounds, dyad, seed)
+    }
+
+    /// As [`DyadRun::new`], the run holding its own copy of the world.
+    pub(crate) fn owned(
+        world: World,
+        agents: [Agent; 2],
+        rounds: u32,
+        dyad: u32,
+        seed: u64,
+    ) -> DyadRun<'static> {
+        DyadRun::with_world(Cow::Owned(world), agents, rounds, dyad, seed)
+    }
+
+    fn with_world(
+        world: Cow<'w, World>,
         agents: [Agent; 2],
         rounds: u32,
         dyad: u32,
@@ -207,6 +231,13 @@ impl<'w> DyadRun<'w> {
 
     /// Draw the spots, let both learners choose, and launch the next play.
     pub(crate) fn start_play(&mut self) -> Play {
+        self.start_play_with([None; 2])
+    }
+
+    /// [`DyadRun::start_play`] with the actions of the players given from outside (`Some`) in
+    /// place of their learners' choices: a given action draws nothing from the learner's
+    /// stream, so the other streams are those of a run whose learner chose the same.
+    pub(crate) fn start_play_with(&mut self, given: [Option<Action>; 2]) -> Play {
         let layout = Layout::draw(&self.world.arena, &mut self.game);
         let cx = |partner: usize| RoundContext {
             round: self.round,
@@ -214,14 +245,35 @@ impl<'w> DyadRun<'w> {
         };
         let (cx0, cx1) = (cx(1), cx(0));
         let actions = [
-            self.agents[0]
-                .learner
-                .choose_in(self.state[0], &cx0, &mut self.lrng[0]),
-            self.agents[1]
-                .learner
-                .choose_in(self.state[1], &cx1, &mut self.lrng[1]),
+            match given[0] {
+                Some(a) => a,
+                None => self.agents[0]
+                    .learner
+                    .choose_in(self.state[0], &cx0, &mut self.lrng[0]),
+            },
+            match given[1] {
+                Some(a) => a,
+                None => self.agents[1]
+                    .learner
+                    .choose_in(self.state[1], &cx1, &mut self.lrng[1]),
+            },
         ];
-        Play::new(self.world, &self.agents, layout, actions, &mut self.game)
+        Play::new(&self.world, &self.agents, layout, actions, &mut self.game)
+    }
+
+    /// Each player's state: its last counted round's outcome (`tie` before the first).
+    pub(crate) fn states(&self) -> [State; 2] {
+        self.state
+    }
+
+    /// The counted rounds so far.
+    pub(crate) fn records(&self) -> &[RoundRecord] {
+        &self.records
+    }
+
+    /// The round being played, 1-based (one past the last when done).
+    pub(crate) fn round(&self) -> u32 {
+        self.round
     }
 
     /// Take the end of a play: replay it (timeout policy `replay`) or count the round, let both
@@ -233,10 +285,9 @@ impl<'w> DyadRun<'w> {
         steps: u32,
         obs: &mut O,
     ) {
-        let world = self.world;
         if res.timeout
-            && world.timeout_policy == TimeoutPolicy::Replay
-            && self.replays < world.max_replays
+            && self.world.timeout_policy == TimeoutPolicy::Replay
+            && self.replays < self.world.max_replays
         {
             obs.round_end(self.round, false);
             self.replays += 1;
