@@ -7,6 +7,7 @@
 use pyo3::prelude::*;
 
 mod api;
+mod env;
 mod learners;
 
 /// The extension module `crl._crl`.
@@ -14,5 +15,6 @@ mod learners;
 fn _crl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     api::register(m)?;
+    env::register(m)?;
     Ok(())
 }
