@@ -16,6 +16,7 @@ from typing import Any, Iterable, Optional, Union
 
 from crl._crl import CrlError, __version__
 from crl import _crl
+from crl import env
 
 __all__ = ["CrlError", "Result", "__version__", "run"]
 
