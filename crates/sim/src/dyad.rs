@@ -10,7 +10,7 @@ use crl_body::{Pose, Reads};
 use crl_game::{Layout, Location, Resolution, TimeoutKind, TimeoutPolicy};
 use crl_reactive::{Inhibition, ReactiveController};
 use rand::Rng;
-use std::borrow::Cow;
+use std::ops::Deref;
 
 use crate::agent::{Agent, StepObserver};
 use crate::seed::{self, SimRng, Stream};
@@ -147,13 +147,32 @@ fn own_state(r: &Resolution, player: usize) -> State {
     }
 }
 
+/// The world of a dyad run: the lane loop's, borrowed, or a [`crate::stepper::Session`]'s own
+/// (boxed, so that a run moved between lanes stays small).
+pub(crate) enum WorldRef<'w> {
+    Borrowed(&'w World),
+    Owned(Box<World>),
+}
+
+impl Deref for WorldRef<'_> {
+    type Target = World;
+
+    #[inline(always)]
+    fn deref(&self) -> &World {
+        match self {
+            WorldRef::Borrowed(w) => w,
+            WorldRef::Owned(w) => w,
+        }
+    }
+}
+
 /// One dyad on its way through its rounds: everything between the plays (the spot draws, the
 /// choices, replays, learning, the records). The plays themselves are stepped by the caller,
 /// one dyad at a time ([`crate::simulate_dyad`]) or many side by side (`crate::lanes`).
 pub(crate) struct DyadRun<'w> {
     /// Borrowed by the lane loop; owned by a [`crate::stepper::Session`] that outlives its
     /// caller's world (an environment held by Python).
-    pub(crate) world: Cow<'w, World>,
+    pub(crate) world: WorldRef<'w>,
     pub(crate) agents: [Agent; 2],
     rounds: u32,
     dyad: u32,
@@ -180,7 +199,7 @@ impl<'w> DyadRun<'w> {
         dyad: u32,
         seed: u64,
     ) -> Self {
-        Self::with_world(Cow::Borrowed(world), agents, rounds, dyad, seed)
+        Self::with_world(WorldRef::Borrowed(world), agents, rounds, dyad, seed)
     }
 
     /// As [`DyadRun::new`], the run holding its own copy of the world.
@@ -191,11 +210,11 @@ impl<'w> DyadRun<'w> {
         dyad: u32,
         seed: u64,
     ) -> DyadRun<'static> {
-        DyadRun::with_world(Cow::Owned(world), agents, rounds, dyad, seed)
+        DyadRun::with_world(WorldRef::Owned(Box::new(world)), agents, rounds, dyad, seed)
     }
 
     fn with_world(
-        world: Cow<'w, World>,
+        world: WorldRef<'w>,
         agents: [Agent; 2],
         rounds: u32,
         dyad: u32,
