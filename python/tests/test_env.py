@@ -13,15 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# Imported, not skipped when missing: the checks of both libraries are what these tests are for.
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import parallel_api_test, parallel_seed_test, seed_test
+from pettingzoo.utils.conversions import parallel_to_aec
+
 import crl
 from crl import _crl
 from crl.env import ACTIONS, BattleOfTheExes, SingleAgent
-
-gymnasium = pytest.importorskip("gymnasium")
-pettingzoo = pytest.importorskip("pettingzoo")
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-from pettingzoo.test import parallel_api_test, parallel_seed_test, seed_test  # noqa: E402
-from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "experiments" / "paper.toml"
