@@ -197,3 +197,31 @@ def test_bad_input_raises_with_the_clis_message():
         e.step({"player_1": 0})
     with pytest.raises(ValueError, match="render_mode"):
         env(render_mode="human")
+
+
+def test_with_observe_payoff_an_observation_carries_the_last_payoff():
+    e = env("low-ballistic", observe_payoff=True)
+    obs, _ = e.reset(seed=2)
+    assert obs["player_1"]["state"] == 2 and obs["player_1"]["payoff"].tolist() == [0.0]
+    obs, rew, _, _, _ = e.step({"player_1": HIGH, "player_2": LOW})
+    for a in e.agents:
+        assert obs[a]["payoff"].tolist() == [rew[a]]
+        assert e.observation_space(a).contains(obs[a])
+    assert (obs["player_1"]["state"], obs["player_2"]["state"]) == (0, 1)
+
+
+def test_timeouts_are_replayed_as_the_experiment_configures():
+    # 0.8 s of play (400 steps of 2 ms), at most 2 replays: with these actions some rounds end
+    # at once, some after a replay, some time out after both replays.
+    replay = ['rounds.timeout_policy="replay"', "rounds.timeout_s=0.8", "rounds.max_replays=2"]
+    e = env("high-dynamic", rounds=12, set=replay)
+    e.reset(seed=1)
+    infos = []
+    while e.agents:
+        k = len(infos)
+        infos.append(e.step({"player_1": k % 3, "player_2": k // 3 % 3})[4]["player_1"])
+    seen = {(i["replays"], i["timeout"]) for i in infos}
+    assert {(0, False), (1, False), (2, True)} <= seen, seen
+    # A round counts as timed out only once its replays are used up, at the timeout's step.
+    assert all(i["replays"] == 2 and i["steps"] == 400 for i in infos if i["timeout"])
+    assert all(0 <= i["replays"] <= 2 and i["steps"] <= 400 for i in infos)
