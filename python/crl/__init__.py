@@ -211,3 +211,5 @@ from crl import studies  # noqa: E402  (the studies build on Result)
 from crl.learners import Action, Context, Learner, LearnerCheckError, PartnerMove, Rng, State, Transition, check_learner, register_learner, registered_learners, unregister_learner  # noqa: E402,E501
 
 # --- environments (pyenv) ---------------------------------------------------------------------
+
+from crl import env  # noqa: E402

@@ -83,6 +83,11 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
     })
 }
 
+/// `message` raised as `crl.ConfigError`, for a bad experiment met outside a run (`crate::env`).
+pub fn config_error(message: String) -> PyErr {
+    Python::attach(|py| raise(py, Kind::Config, message))
+}
+
 fn raise(py: Python<'_>, kind: Kind, message: String) -> PyErr {
     match classes(py) {
         Ok(c) => {

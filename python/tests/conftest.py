@@ -29,6 +29,19 @@ def _at_root(monkeypatch):
     monkeypatch.chdir(ROOT)
 
 
+@pytest.fixture(autouse=True)
+def _own_learners():
+    """Each test starts with the Python learners registered before it and leaves none behind:
+    the registry is per process, and a learner one test registers would otherwise appear in
+    another's list of names."""
+    import crl
+
+    before = set(crl.registered_learners())
+    yield
+    for name in set(crl.registered_learners()) - before:
+        crl.unregister_learner(name)
+
+
 @pytest.fixture(scope="session")
 def crl_bin() -> Path:
     """The release `crl` binary: `CRL_BIN`, or built from this checkout by cargo."""
