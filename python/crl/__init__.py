@@ -20,16 +20,29 @@ from crl import _crl
 from crl._crl import ConfigError, CrlError, LearnerError, ResultsError, __version__
 
 __all__ = [
+    "Action",
     "ConfigError",
+    "Context",
     "CrlError",
+    "Learner",
+    "LearnerCheckError",
     "LearnerError",
+    "PartnerMove",
     "Result",
     "ResultsError",
+    "Rng",
+    "State",
+    "Transition",
     "__version__",
     "check",
+    "check_learner",
+    "env",
+    "register_learner",
+    "registered_learners",
     "resolved",
     "run",
     "studies",
+    "unregister_learner",
 ]
 
 # --- runs, checks and results (pyapi) ---------------------------------------------------------
@@ -43,6 +56,27 @@ def _config(config: Config) -> Any:
     if isinstance(config, Mapping):
         return dict(config)
     return os.fspath(config)
+
+
+def _overrides(set: Union[str, Iterable[str], None]) -> list:
+    """`set=` as the list of `KEY=VALUE` strings: one string is one override (not its
+    characters)."""
+    if set is None:
+        return []
+    if isinstance(set, str):
+        return [set]
+    return list(set)
+
+
+def _count(flag: str, value: Optional[int], bits: int, least: int = 0) -> Optional[int]:
+    """A count or seed flag (`dyads`, `seed`, `threads`) checked to fit its unsigned integer,
+    so that a negative value is a `ConfigError` naming it rather than an `OverflowError`
+    (`dyads=0` is left to the run, which refuses it with the CLI's message)."""
+    if value is None:
+        return None
+    if not 0 <= value < 2**bits:
+        raise ConfigError(f"{flag}={value}: an integer in {least}..={2**bits - 1}")
+    return value
 
 
 def _table(out: Path, name: str):
@@ -121,8 +155,15 @@ class Result:
 
     @classmethod
     def read(cls, directory: Union[str, os.PathLike]) -> "Result":
-        """The results directory `directory` (complete: with its `manifest.json`) read back."""
+        """The results directory `directory` (complete: with its `manifest.json`) read back;
+        `ResultsError` for a directory without one (interrupted, or not a results directory),
+        with the message of `crl verify`."""
         directory = Path(directory)
+        if not (directory / "manifest.json").is_file():
+            raise ResultsError(
+                f"{directory}: no manifest.json: the directory is incomplete (interrupted, or "
+                "not a results directory)"
+            )
         return _read(directory, directory)
 
 
@@ -152,8 +193,8 @@ def run(
 
     `config` is an experiment file's path or a dict of the same shape (named `<dict>` in
     messages; its relative paths resolve against the working directory). `set` takes the
-    `--set KEY=VALUE` strings, `dyads`, `seed`, `threads` and `preset` the flags of the same
-    names. With `out`, the results directory is written there (the same files, manifest and
+    `--set KEY=VALUE` strings (a list; one string is one override), `dyads`, `seed`, `threads`
+    and `preset` the flags of the same names (a negative one is a `ConfigError`). With `out`, the results directory is written there (the same files, manifest and
     guarantees as `crl run --out`; `force` as `--force`); without it, in a temporary directory
     that is removed. The run releases the GIL.
 
@@ -163,10 +204,10 @@ def run(
     raised by a Python learner during the run is raised as itself.
     """
     kw = dict(
-        set=list(set or []),
-        dyads=dyads,
-        seed=seed,
-        threads=threads or 0,
+        set=_overrides(set),
+        dyads=_count("dyads", dyads, 32, least=1),
+        seed=_count("seed", seed, 64),
+        threads=_count("threads", threads, 64) or 0,
         preset=preset,
         force=force,
     )
@@ -189,7 +230,7 @@ def check(
     """Check an experiment as `crl check CONFIG` does: return None, or raise what `crl run`
     would refuse before it starts (the exceptions of `run`, with the messages `crl check`
     prints)."""
-    _crl.check(_config(config), set=list(set or []), preset=preset)
+    _crl.check(_config(config), set=_overrides(set), preset=preset)
 
 
 def resolved(
@@ -201,7 +242,7 @@ def resolved(
     """The resolved configuration of an experiment as a dict: every value in force, defaults
     filled in, as `crl check CONFIG --print` prints it (that TOML read as a dict). It is checked
     first, as `check` does. Its relative paths (`humans.table`) are as the file gives them."""
-    return _crl.check(_config(config), set=list(set or []), preset=preset, resolved=True)
+    return _crl.check(_config(config), set=_overrides(set), preset=preset, resolved=True)
 
 
 from crl import studies  # noqa: E402  (the studies build on Result)

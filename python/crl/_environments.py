@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import Env, logger, spaces
 from pettingzoo import ParallelEnv
 
-from crl import _crl
+from crl import _crl, _overrides
 from crl.env import ACTIONS, AGENTS, STATES
 
 Config = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -18,7 +18,7 @@ Config = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
 def _dyad(config: Config, condition, set, learners, external, rounds, trajectories):
     kw = dict(
-        set=list(set or []),
+        set=_overrides(set),
         condition=condition,
         learners=learners,
         external=external,

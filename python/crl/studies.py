@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Optional, Union
 
-from crl import Result, _crl
+from crl import Result, _crl, _overrides
 
 __all__ = ["Study", "paper", "ablate", "sweep", "sensitivity"]
 
@@ -148,7 +148,7 @@ def paper(
     `paper.svg`, `topview.svg` and their PNGs."""
     return _study(
         "paper", out=out, experiments=experiments, dyads=dyads, seed=seed, threads=threads,
-        set=list(set or []), preset=preset, force=force,
+        set=_overrides(set), preset=preset, force=force,
     )
 
 
@@ -167,7 +167,7 @@ def ablate(
     `ablation.svg` and its PNG."""
     return _study(
         "ablate", out=out, experiments=experiments, dyads=dyads, seed=seed, threads=threads,
-        set=list(set or []), preset=preset, force=force,
+        set=_overrides(set), preset=preset, force=force,
     )
 
 
@@ -187,7 +187,7 @@ def sweep(
     `sweep.svg`, `learning.svg` and their PNGs."""
     return _study(
         "sweep", out=out, experiments=experiments, dyads=dyads, seed=seed, threads=threads,
-        set=list(set or []), preset=preset, force=force,
+        set=_overrides(set), preset=preset, force=force,
     )
 
 
@@ -218,5 +218,5 @@ def sensitivity(
         "sensitivity", out=out, spec=spec, method=method, samples=samples,
         trajectories=trajectories, levels=levels, seeds=seeds, design_seed=design_seed,
         bootstrap=bootstrap, sample_file=sample_file, function=function, dyads=dyads, seed=seed,
-        threads=threads, set=list(set or []), force=force,
+        threads=threads, set=_overrides(set), force=force,
     )
