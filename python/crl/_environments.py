@@ -15,6 +15,10 @@ from crl.env import ACTIONS, AGENTS, STATES
 
 Config = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
+#: What `step` says when no episode is under way: before the first `reset()`, or after the
+#: episode's last round.
+_NO_EPISODE = "no episode under way (none started, or its last round was played): call reset()"
+
 
 def _dyad(config: Config, condition, set, learners, external, rounds, trajectories):
     kw = dict(
@@ -167,7 +171,7 @@ class BattleOfTheExes(ParallelEnv):
 
     def step(self, actions):
         if not self.agents:
-            raise RuntimeError("the episode is over: call reset()")
+            raise RuntimeError(_NO_EPISODE)
         chosen = []
         for a in AGENTS:
             if a not in actions:
@@ -252,7 +256,7 @@ class SingleAgent(Env):
 
     def step(self, action):
         if self._over:
-            raise RuntimeError("the episode is over: call reset()")
+            raise RuntimeError(_NO_EPISODE)
         a = _action(self.action_space, action, f"player_{self.player}")
         rec = self._dyad.step(a, None) if self._seat == 0 else self._dyad.step(None, a)
         i = self._seat

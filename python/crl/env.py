@@ -25,9 +25,23 @@ STATES = ("high", "low", "tie")
 AGENTS = ("player_1", "player_2")
 
 
+#: The packages the environments import (`pip install './python[env]'`).
+_NEEDS = ("gymnasium", "pettingzoo")
+
+
 def __getattr__(name):
     if name in ("BattleOfTheExes", "SingleAgent"):
-        from crl import _environments
+        try:
+            from crl import _environments
+        except ModuleNotFoundError as e:
+            if e.name not in _NEEDS:
+                raise
+            raise ModuleNotFoundError(
+                f"crl.env.{name} needs PettingZoo and Gymnasium, and {e.name!r} is not "
+                "installed: pip install pettingzoo gymnasium (or, from the clone, "
+                "pip install './python[env]')",
+                name=e.name,
+            ) from e
 
         return getattr(_environments, name)
     raise AttributeError(f"module 'crl.env' has no attribute {name!r}")

@@ -1,7 +1,10 @@
 """What a new user met first (a review of the package from its docs alone): `set=` given one
-string, a negative count, a folder that holds no results, `from crl import *`."""
+string, a negative count, a folder that holds no results, an environment stepped before its first
+`reset()` and `crl.env` without PettingZoo or Gymnasium installed."""
 
 from __future__ import annotations
+
+import sys
 
 import pytest
 
@@ -52,3 +55,30 @@ def test_everything_the_docs_use_is_in_all():
                  "register_learner", "check_learner", "LearnerCheckError", "env", "studies"):
         assert name in names, name
     assert set(crl.__all__) <= set(dir(crl))
+
+
+def test_stepping_before_the_first_reset_asks_for_one():
+    pytest.importorskip("gymnasium")
+    pytest.importorskip("pettingzoo")
+    from crl.env import BattleOfTheExes, SingleAgent
+
+    with pytest.raises(RuntimeError, match=r"none started.*call reset\(\)"):
+        SingleAgent(PAPER, condition="high-ballistic").step(0)
+    with pytest.raises(RuntimeError, match=r"none started.*call reset\(\)"):
+        BattleOfTheExes(PAPER, condition="high-ballistic").step({"player_1": 0, "player_2": 0})
+
+
+@pytest.mark.parametrize("missing", ["gymnasium", "pettingzoo"])
+def test_an_environment_without_its_packages_says_what_to_install(monkeypatch, missing):
+    monkeypatch.setitem(sys.modules, missing, None)  # `import missing` fails
+    monkeypatch.delitem(sys.modules, "crl._environments", raising=False)
+    monkeypatch.delattr(crl, "_environments", raising=False)
+    with pytest.raises(ModuleNotFoundError) as e:
+        crl.env.SingleAgent
+    assert e.value.name == missing
+    assert str(e.value) == (
+        f"crl.env.SingleAgent needs PettingZoo and Gymnasium, and {missing!r} is not installed: "
+        "pip install pettingzoo gymnasium (or, from the clone, pip install './python[env]')"
+    )
+    # The module's constants need neither.
+    assert crl.env.ACTIONS == ("go-high", "go-low", "none")
