@@ -88,6 +88,12 @@ pub fn config_error(message: String) -> PyErr {
     Python::attach(|py| raise(py, Kind::Config, message))
 }
 
+/// `message` raised as `crl.LearnerError`, for a learner that cannot be built outside a run
+/// (`crate::env`).
+pub fn learner_error(message: String) -> PyErr {
+    Python::attach(|py| raise(py, Kind::Learner, message))
+}
+
 fn raise(py: Python<'_>, kind: Kind, message: String) -> PyErr {
     match classes(py) {
         Ok(c) => {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use crl::Experiment;
-use crl::compose::{build_agents, world};
+use crl::compose::{ComposeError, build_agents, world};
 use crl::config::ConditionSection;
 use crl::registry::Registry;
 use crl_adaptive::{Action, NoLearner, State};
@@ -51,6 +51,15 @@ pub struct Dyad {
 /// A bad experiment, condition or learner, raised as `crl.ConfigError` (a `crl.CrlError`).
 fn crl_err(e: impl std::fmt::Display) -> PyErr {
     crate::api::config_error(e.to_string())
+}
+
+/// A pair of agents that cannot be built: a learner (an unknown name, parameters it refuses) as
+/// `crl.LearnerError`, as `crl.run` raises it; a part of the model as `crl.ConfigError`.
+fn compose_err(e: ComposeError) -> PyErr {
+    match e {
+        ComposeError::Learner { .. } => crate::api::learner_error(e.to_string()),
+        ComposeError::Part(_) => crl_err(e),
+    }
 }
 
 /// The experiment from exactly one of a file, TOML text or JSON text.
@@ -169,7 +178,7 @@ impl Dyad {
         }
         let registry = crate::learners::registry();
         // Build one pair now, so that a bad learner name is an error here, not at `reset`.
-        build_agents(&exp, &cond, &registry).map_err(crl_err)?;
+        build_agents(&exp, &cond, &registry).map_err(compose_err)?;
         let world = world(&exp, &cond);
         let experiment_seed = exp.experiment.seed;
         Ok(Self {
@@ -194,7 +203,8 @@ impl Dyad {
     #[pyo3(signature = (seed=None, dyad=0))]
     fn reset(&mut self, seed: Option<u64>, dyad: u32) -> PyResult<()> {
         let experiment_seed = seed.unwrap_or(self.exp.experiment.seed);
-        let mut agents = build_agents(&self.exp, &self.cond, &self.registry).map_err(crl_err)?;
+        let mut agents =
+            build_agents(&self.exp, &self.cond, &self.registry).map_err(compose_err)?;
         for (agent, external) in agents.iter_mut().zip(self.external) {
             if external {
                 agent.learner = Box::new(NoLearner);

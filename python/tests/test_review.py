@@ -82,3 +82,19 @@ def test_an_environment_without_its_packages_says_what_to_install(monkeypatch, m
     )
     # The module's constants need neither.
     assert crl.env.ACTIONS == ("go-high", "go-low", "none")
+
+
+def test_an_environments_unknown_partner_is_a_learner_error_as_in_a_run():
+    pytest.importorskip("gymnasium")
+    pytest.importorskip("pettingzoo")
+    from crl.env import BattleOfTheExes, SingleAgent
+
+    with pytest.raises(crl.LearnerError) as e:
+        SingleAgent(PAPER, partner="wobbly")
+    assert not isinstance(e.value, crl.ConfigError)
+    assert str(e.value).startswith("unknown learner `wobbly`; registered: actor-critic, ")
+    with pytest.raises(crl.LearnerError, match="unknown learner `wobbly`"):
+        BattleOfTheExes(PAPER, set=['adaptive.learners=["wobbly", "random"]'])
+    # A bad part of the model stays a ConfigError.
+    with pytest.raises(crl.ConfigError, match="no condition `nope`"):
+        SingleAgent(PAPER, condition="nope")
