@@ -188,15 +188,18 @@ def run(
     preset: Optional[str] = None,
     out: Optional[Union[str, os.PathLike]] = None,
     force: bool = False,
+    resume: bool = False,
 ) -> Result:
     """Run an experiment as `crl run CONFIG` does and return its results.
 
     `config` is an experiment file's path or a dict of the same shape (named `<dict>` in
     messages; its relative paths resolve against the working directory). `set` takes the
     `--set KEY=VALUE` strings (a list; one string is one override), `dyads`, `seed`, `threads`
-    and `preset` the flags of the same names (a negative one is a `ConfigError`). With `out`, the results directory is written there (the same files, manifest and
-    guarantees as `crl run --out`; `force` as `--force`); without it, in a temporary directory
-    that is removed. The run releases the GIL.
+    and `preset` the flags of the same names (a negative one is a `ConfigError`). With `out`,
+    the results directory is written there (the same files, manifest and guarantees as `crl run
+    --out`; `force` as `--force`; `resume` as `--resume`: finish the interrupted run in `out`
+    from its checkpoint, given the same arguments); without it, in a temporary directory that is
+    removed. The run releases the GIL.
 
     Raises `ConfigError` (a bad file, key, value or flag; also a `ValueError`), `LearnerError`
     (a learner that cannot be built), `ResultsError` (`out` holds results and `force` is not
@@ -210,7 +213,10 @@ def run(
         threads=_count("threads", threads, 64) or 0,
         preset=preset,
         force=force,
+        resume=resume,
     )
+    if resume and out is None:
+        raise ConfigError("resume=True: give the `out` of the interrupted run")
     if out is not None:
         out = Path(out)
         _crl.run(_config(config), os.fspath(out), **kw)

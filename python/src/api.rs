@@ -378,9 +378,10 @@ impl Source {
 // The functions.
 // ---------------------------------------------------------------------------------------------
 
-/// Run an experiment (file or dict) into `out`, as `crl run CONFIG --out OUT` does.
+/// Run an experiment (file or dict) into `out`, as `crl run CONFIG --out OUT` does (`resume`:
+/// `--resume`, finish the interrupted run in `out` from its checkpoint).
 #[pyfunction]
-#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false))]
+#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false, resume=false))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -392,6 +393,7 @@ fn run(
     threads: usize,
     preset: Option<String>,
     force: bool,
+    resume: bool,
 ) -> PyResult<()> {
     let source = Source::of(config)?;
     let mut args = RunArgs {
@@ -404,7 +406,7 @@ fn run(
         preset,
         force,
         quiet: true,
-        resume: false,
+        resume,
         shard: None,
         batch: 1024,
         record: Vec::new(),

@@ -4,6 +4,7 @@ string, a negative count, a folder that holds no results, an environment stepped
 
 from __future__ import annotations
 
+import json
 import sys
 
 import pytest
@@ -98,3 +99,45 @@ def test_an_environments_unknown_partner_is_a_learner_error_as_in_a_run():
     # A bad part of the model stays a ConfigError.
     with pytest.raises(crl.ConfigError, match="no condition `nope`"):
         SingleAgent(PAPER, condition="nope")
+
+
+def test_a_run_a_python_learner_interrupted_resumes_to_the_bytes_of_a_whole_run(tmp_path):
+    # The message of an interrupted directory asks for `--resume`: `resume=True` is it.
+    from conftest import files_of
+
+    calls = {"n": 0, "stop_at": None}
+
+    class Random:
+        def __init__(self, params, player):
+            pass
+
+        def choose(self, state, rng):
+            calls["n"] += 1
+            if calls["n"] == calls["stop_at"]:
+                raise KeyboardInterrupt  # as a user's Ctrl-C inside the learner
+            return rng.choice([1 / 3] * 3)
+
+        def learn(self, transition):
+            pass
+
+        def policy(self, state):
+            return [1 / 3] * 3
+
+    crl.register_learner("py-random", Random)
+    flags = dict(dyads=3)
+    over = ['adaptive.learners=["actor-critic", "py-random"]']
+    whole = crl.run(PAPER, set=over, out=tmp_path / "whole", **flags)
+    calls.update(n=0, stop_at=400)  # of 660 rounds: in the third condition
+    with pytest.raises(KeyboardInterrupt):
+        crl.run(PAPER, set=over, out=tmp_path / "cut", **flags)
+    assert not (tmp_path / "cut" / "manifest.json").exists()
+    checkpoint = json.loads((tmp_path / "cut" / "checkpoint.json").read_text())
+    assert (checkpoint["job"], checkpoint["next_dyad"]) > (0, 0)  # resumed midway, not from 0
+    with pytest.raises(crl.ResultsError, match="--resume"):
+        crl.run(PAPER, set=over, out=tmp_path / "cut", **flags)
+    calls["stop_at"] = None
+    resumed = crl.run(PAPER, set=over, out=tmp_path / "cut", resume=True, **flags)
+    assert files_of(tmp_path / "cut") == files_of(tmp_path / "whole")
+    assert resumed.summary == whole.summary
+    with pytest.raises(crl.ConfigError, match="resume=True: give the `out`"):
+        crl.run(PAPER, set=over, resume=True, **flags)
