@@ -52,7 +52,11 @@ class PyRandom:
 
 
 def best_time(config: Path, repeat: int) -> tuple:
-    """The least CPU time and the least wall-clock time of `repeat` runs, in seconds."""
+    """The least CPU time and the least wall-clock time of `repeat` runs, in seconds, after one
+    untimed run: the first run of a process pays one-off costs (pandas' CSV reader imported and
+    warmed up, about half a CPU second), which made the first configuration timed the slowest
+    and, with `--repeat 1`, the Python learner's cost negative."""
+    crl.run(config, threads=1)
     cpu = wall = float("inf")
     for _ in range(repeat):
         c, w = time.process_time(), time.perf_counter()
