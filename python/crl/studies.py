@@ -59,7 +59,7 @@ class Runs(Mapping):
         return f"Runs({list(self._dirs)})"
 
 
-@dataclass
+@dataclass(repr=False)
 class Study:
     """What a study wrote into `path`.
 
@@ -76,6 +76,13 @@ class Study:
     tables: Dict[str, Any] = field(default_factory=dict)
     figures: List[Path] = field(default_factory=list)
     summary: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        # The dataclass's repr would print the whole summary (every test of every condition).
+        return (
+            f"Study({self.task!r} in {os.fspath(self.path)!r}: runs {list(self.runs)}, "
+            f"tables {list(self.tables)}, figures {[f.name for f in self.figures]})"
+        )
 
     @property
     def result(self) -> Result:

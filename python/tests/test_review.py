@@ -141,3 +141,13 @@ def test_a_run_a_python_learner_interrupted_resumes_to_the_bytes_of_a_whole_run(
     assert resumed.summary == whole.summary
     with pytest.raises(crl.ConfigError, match="resume=True: give the `out`"):
         crl.run(PAPER, set=over, resume=True, **flags)
+
+
+def test_a_studys_repr_is_one_line_naming_its_runs_tables_and_figures(tmp_path):
+    # The dataclass repr printed the whole summary.json: a notebook cell ending in `study`
+    # showed every test of every condition.
+    s = crl.studies.ablate(dyads=1, out=tmp_path / "abl")
+    assert repr(s) == (
+        f"Study('ablate' in {str(tmp_path / 'abl')!r}: runs ['ablation'], tables [], "
+        "figures ['ablation.png', 'ablation.svg'])"
+    )
