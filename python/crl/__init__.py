@@ -16,7 +16,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Union
 
-from crl import _crl
+try:
+    from crl import _crl
+except ImportError as e:
+    # Run from `python/` of the clone, Python imports the source folder `python/crl`, which has
+    # no compiled extension: "cannot import name '_crl' from partially initialized module"
+    # (a circular import, it guesses) says nothing of that. An extension that is there but
+    # fails to load keeps its own message.
+    if any(Path(__file__).parent.glob("_crl*")):
+        raise
+    raise ImportError(
+        f"crl's compiled extension crl._crl is not in {os.path.dirname(__file__)}: this is the "
+        "source folder of the package, which Python imports first when run from python/ of the "
+        "clone; run from another folder (the clone's root, say) to use the installed package "
+        "(pip install ./python)",
+        name="crl._crl",
+    ) from e
 from crl._crl import ConfigError, CrlError, LearnerError, ResultsError, __version__
 
 __all__ = [

@@ -151,3 +151,25 @@ def test_a_studys_repr_is_one_line_naming_its_runs_tables_and_figures(tmp_path):
         f"Study('ablate' in {str(tmp_path / 'abl')!r}: runs ['ablation'], tables [], "
         "figures ['ablation.png', 'ablation.svg'])"
     )
+
+
+def test_importing_the_source_folder_says_why_it_fails():
+    # From python/ of the clone, `import crl` finds the source folder before the installed
+    # package; it has no compiled extension (unless one was built in place).
+    import subprocess
+
+    from conftest import ROOT
+
+    source = ROOT / "python"
+    p = subprocess.run([sys.executable, "-c", "import crl"], cwd=source, capture_output=True,
+                       text=True)
+    if list((source / "crl").glob("_crl*")):  # built in place (maturin develop): it imports
+        assert p.returncode == 0, p.stderr
+        return
+    assert p.returncode == 1
+    assert p.stderr.rstrip().splitlines()[-1] == (
+        f"ImportError: crl's compiled extension crl._crl is not in {source / 'crl'}: this is the "
+        "source folder of the package, which Python imports first when run from python/ of the "
+        "clone; run from another folder (the clone's root, say) to use the installed package "
+        "(pip install ./python)"
+    )
