@@ -253,10 +253,25 @@ fn method(obj: &Bound<'_, PyAny>, name: &str) -> Result<Option<Py<PyAny>>, Strin
     }
 }
 
-/// Add `text` to the notes of the exception `err` (`add_note` exists from Python 3.11; older
-/// versions go without the note).
+/// Add `text` to the notes of the exception `err`: `add_note` from Python 3.11; before it, the
+/// list `__notes__` that `add_note` keeps (PEP 678), which code can read though a traceback of
+/// Python 3.9 or 3.10 does not print it.
 fn note(py: Python<'_>, err: &PyErr, text: String) {
-    let _ = err.value(py).call_method1("add_note", (text,));
+    let value = err.value(py);
+    if value.call_method1("add_note", (&text,)).is_ok() {
+        return;
+    }
+    let notes = match value.getattr("__notes__") {
+        Ok(n) => n,
+        Err(_) => {
+            let n = pyo3::types::PyList::empty(py).into_any();
+            if value.setattr("__notes__", &n).is_err() {
+                return;
+            }
+            n
+        }
+    };
+    let _ = notes.call_method1("append", (text,));
 }
 
 /// A value and its type, for messages.

@@ -71,6 +71,8 @@ def test_stepping_before_the_first_reset_asks_for_one():
 
 @pytest.mark.parametrize("missing", ["gymnasium", "pettingzoo"])
 def test_an_environment_without_its_packages_says_what_to_install(monkeypatch, missing):
+    pytest.importorskip("gymnasium")  # with both installed, each one is taken away in turn
+    pytest.importorskip("pettingzoo")
     monkeypatch.setitem(sys.modules, missing, None)  # `import missing` fails
     monkeypatch.delitem(sys.modules, "crl._environments", raising=False)
     monkeypatch.delattr(crl, "_environments", raising=False)
