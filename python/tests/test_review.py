@@ -175,3 +175,20 @@ def test_importing_the_source_folder_says_why_it_fails():
         "clone; run from another folder (the clone's root, say) to use the installed package "
         "(pip install ./python)"
     )
+
+
+def test_the_q_learning_example_is_deterministic_and_plays_player_2():
+    import subprocess
+
+    from conftest import ROOT
+
+    def run():
+        return subprocess.run([sys.executable, "python/examples/q_learning.py", "--dyads", "2"],
+                              cwd=ROOT, capture_output=True, text=True, check=True).stdout
+
+    first = run()
+    assert first == run()  # rng.numpy is seeded from the dyad's stream
+    lines = first.splitlines()
+    assert lines[0] == "actor-critic (player 1) vs eps-q (player 2): 2 dyads per condition, mean per dyad"
+    conditions = [line.split()[0] for line in lines[4:]]
+    assert conditions == ["high-ballistic", "high-dynamic", "low-ballistic", "low-dynamic"]
