@@ -197,9 +197,10 @@ def register_learner(name: str, factory: Factory, *, params: Iterable[str] = ())
     `factory(params, player)` builds one learner (see the module's docstring); `params` names the
     keys the learner takes in `[adaptive.params.NAME]` (any other key is refused by `crl.run`).
     Registering a name again replaces the learner; a built-in learner's name is refused
-    (ValueError), as is a name that is not letters, digits, `-`, `_` and `.`.
+    (ValueError), as is a name that is not letters, digits, `-`, `_` and `.`. One string is
+    one parameter's name (`params="epsilon"`, not its letters).
     """
-    _crl.register_learner(name, factory, list(params))
+    _crl.register_learner(name, factory, [params] if isinstance(params, str) else list(params))
 
 
 def unregister_learner(name: str) -> bool:

@@ -192,3 +192,33 @@ def test_the_q_learning_example_is_deterministic_and_plays_player_2():
     assert lines[0] == "actor-critic (player 1) vs eps-q (player 2): 2 dyads per condition, mean per dyad"
     conditions = [line.split()[0] for line in lines[4:]]
     assert conditions == ["high-ballistic", "high-dynamic", "low-ballistic", "low-dynamic"]
+
+
+def test_register_learner_given_one_parameter_name_as_a_string_takes_it_whole():
+    # list("epsilon") allowed the keys e, p, s, i, l, o, n.
+    class Stubborn:
+        def __init__(self, params, player):
+            self.params = params
+
+        def choose(self, state, rng):
+            return crl.Action.GO_HIGH
+
+        def learn(self, transition):
+            pass
+
+        def policy(self, state):
+            return [1.0, 0.0, 0.0]
+
+    crl.register_learner("stubborn", Stubborn, params="epsilon")
+    game = {
+        "adaptive": {"learners": ["stubborn", "stubborn"], "params": {"stubborn": {"epsilon": 0.1}}},
+        "condition": [{"name": "c", "model": "crl", "payoff": {"high": 4.0, "low": 1.0},
+                       "rounds": 5, "dyads": 1}],
+    }
+    crl.check(game)
+    game["adaptive"]["params"]["stubborn"] = {"e": 0.1}
+    with pytest.raises(crl.LearnerError) as e:
+        crl.check(game)
+    assert str(e.value) == (
+        "<dict>: `adaptive.params.stubborn.e`: unknown key; allowed here: epsilon"
+    )
