@@ -222,3 +222,23 @@ def test_register_learner_given_one_parameter_name_as_a_string_takes_it_whole():
     assert str(e.value) == (
         "<dict>: `adaptive.params.stubborn.e`: unknown key; allowed here: epsilon"
     )
+
+
+def test_a_misspelt_condition_key_lists_every_key_a_condition_takes(crl_bin, tmp_path):
+    # The list was cut at 120 characters, in the middle of `dyads`.
+    game = {"condition": [{"name": "c", "model": "crl", "payoff": {"high": 4.0, "low": 1.0},
+                           "rounds": 5, "dyadz": 1}]}
+    with pytest.raises(crl.ConfigError) as e:
+        crl.check(game)
+    last = str(e.value).splitlines()[-1]
+    assert last.startswith("unknown field `dyadz`, expected one of `name`, `model`, ")
+    for key in ("`payoff`", "`rounds`", "`dyads`", "`learners`", "`baseline`", "`human`"):
+        assert key in last
+    assert "more bytes" not in last
+    # The command line says the same of a file.
+    from conftest import cli_error
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[condition]]\nname = "c"\nmodel = "crl"\npayoff = { high = 4.0, low = 1.0 }\n'
+                   "rounds = 5\ndyadz = 1\n")
+    assert cli_error(crl_bin, "check", bad).splitlines()[-1] == last

@@ -1910,7 +1910,13 @@ pub fn clip_to(s: &str, n: usize) -> String {
 fn clip_lines(s: &str) -> String {
     s.lines()
         .map(|l| {
-            clip(l)
+            // serde's list of a table's keys (a condition has 13) is not cut mid-name.
+            let n = if l.starts_with("unknown field") {
+                400
+            } else {
+                ECHO
+            };
+            clip_to(l, n)
                 .replace(
                     "expected u32",
                     &format!("expected an integer in 0..={}", u32::MAX),
