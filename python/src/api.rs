@@ -43,6 +43,7 @@ fn run_file(
         shard: None,
         batch: 1024,
         record: Vec::new(),
+        format: Default::default(),
     };
     let registry = crate::learners::registry();
     py.detach(|| crl_cli::commands::run_summary(&args, &registry).map(drop))

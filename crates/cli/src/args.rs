@@ -90,6 +90,10 @@ pub struct RunArgs {
     /// Record the trajectories of dyad K of condition C (C:K, repeatable) into trajectories/.
     #[arg(long, value_name = "CONDITION:DYAD")]
     pub record: Vec<String>,
+    /// Format of the rounds, dyads and policies tables: csv, or parquet (the same rows and
+    /// columns in rounds.parquet, dyads.parquet, policies.parquet; see docs/data.md).
+    #[arg(long, default_value_t = crl::results::Format::Csv, value_name = "csv|parquet")]
+    pub format: crl::results::Format,
 }
 
 /// `crl merge`.
@@ -103,6 +107,10 @@ pub struct MergeArgs {
     /// Overwrite existing results in OUT.
     #[arg(long)]
     pub force: bool,
+    /// Format of the merged tables: csv or parquet (default: the first shard's; shards of
+    /// either format merge).
+    #[arg(long, value_name = "csv|parquet")]
+    pub format: Option<crl::results::Format>,
 }
 
 /// `crl replay`.

@@ -53,6 +53,7 @@ pub fn run_summary(a: &RunArgs, registry: &Registry) -> Result<crl::summary::Sum
     opts.threads = a.threads;
     opts.force = a.force;
     opts.resume = a.resume;
+    opts.format = a.format;
     if a.batch == 0 {
         return Err(CliError::Flag(
             "--batch 0: at least 1 dyad per batch".into(),
@@ -157,7 +158,7 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
 
 /// `crl merge`: merge shard directories into one.
 pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
-    let summary = crl::results::merge(&a.out, &a.shards, a.force)?;
+    let summary = crl::results::merge_as(&a.out, &a.shards, a.force, a.format)?;
     say(&format!(
         "{}merged {} shards into {}\n",
         summary.table(),

@@ -16,7 +16,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::results::{OUTPUT_FILES, ResultsError};
+use crate::results::{CSV_FILES, KNOWN_OUTPUTS, ResultsError};
 
 /// The lock file: an OS lock (`File::try_lock`) on it is held while a command writes. The lock
 /// dies with its process, so a file left by a killed run never blocks a later one.
@@ -63,9 +63,13 @@ fn is_our_temporary(name: &str) -> bool {
     if name == LOCK || name == PENDING || name == "manifest.json.tmp" {
         return true;
     }
-    OUTPUT_FILES.iter().chain(&[CHECKPOINT, MANIFEST]).any(|n| {
-        name == format!("{n}.part") || name == Path::new(n).with_extension("part").to_string_lossy()
-    })
+    KNOWN_OUTPUTS
+        .iter()
+        .chain(&[CHECKPOINT, MANIFEST])
+        .any(|n| {
+            name == format!("{n}.part")
+                || name == Path::new(n).with_extension("part").to_string_lossy()
+        })
 }
 
 /// A `trajectories/` folder holding only trajectory copies under temporary names (a merge
@@ -217,7 +221,7 @@ pub fn clear(dir: &Path) -> Result<(), ResultsError> {
         let e = e.map_err(io(dir))?;
         let name = e.file_name().to_string_lossy().into_owned();
         let ours = (is_our_temporary(&name) && name != LOCK)
-            || OUTPUT_FILES.contains(&name.as_str())
+            || KNOWN_OUTPUTS.contains(&name.as_str())
             || name == CHECKPOINT
             || name == MANIFEST;
         if ours {
@@ -261,7 +265,7 @@ pub fn may_write_file(path: &Path, force: bool) -> Result<(), ResultsError> {
     };
     let in_trajectories = parent.file_name().is_some_and(|n| n == TRAJECTORIES)
         && parent.parent().is_some_and(results_dir);
-    let ours = OUTPUT_FILES.contains(&name.as_str())
+    let ours = KNOWN_OUTPUTS.contains(&name.as_str())
         || is_our_temporary(&name)
         || name == MANIFEST
         || name == CHECKPOINT;
@@ -363,6 +367,14 @@ pub fn roll_forward(dir: &Path) -> Result<(), ResultsError> {
                     "listed in the commit record but missing: the directory is damaged; rerun with --force",
                 ),
             });
+        }
+    }
+    // A run finished to Parquet journalled CSV: the journal goes before the directory is
+    // complete, so a complete directory holds no temporary.
+    for name in CSV_FILES {
+        let journal = part(dir, name);
+        if !m.files.contains_key(name) && journal.exists() {
+            std::fs::remove_file(&journal).map_err(io(&journal))?;
         }
     }
     sync_dir(dir)?;

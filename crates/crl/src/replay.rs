@@ -190,15 +190,12 @@ pub fn write_replay(
         body_radius: t.body_radius,
     };
     let dt = t.dt;
-    let rounds_csv = results.join("rounds.csv");
-    let csv_err = |source| ResultsError::Csv {
-        path: rounds_csv.clone(),
-        source,
-    };
-    let mut reader = csv::Reader::from_path(&rounds_csv).map_err(csv_err)?;
+    // The rounds table in the format the manifest lists (CSV or Parquet).
+    let format = crate::results::Format::of_listed(m.files.keys());
+    let rounds_csv = results.join(format.file("rounds"));
     let mut rounds: Vec<RoundOut> = Vec::new();
-    for row in reader.deserialize::<RoundRow>() {
-        let r = row.map_err(csv_err)?;
+    for row in crate::results::rows::<RoundRow>(&rounds_csv)? {
+        let r = row?;
         if r.condition == condition && r.dyad == dyad {
             rounds.push(r.into());
         }

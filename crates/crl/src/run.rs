@@ -64,6 +64,8 @@ pub struct RunOptions {
     pub resume: bool,
     /// The slice of every condition's dyads to run.
     pub shard: crate::results::Shard,
+    /// The format of the tables the finish writes (the run journals CSV either way).
+    pub format: crate::results::Format,
 }
 
 impl RunOptions {
@@ -78,6 +80,7 @@ impl RunOptions {
             progress: None,
             resume: false,
             shard: crate::results::Shard::ALL,
+            format: crate::results::Format::Csv,
         }
     }
 }
@@ -161,6 +164,7 @@ pub fn run_jobs(
                 && m.seed == seed
                 && m.shard == opts.shard
                 && m.humans_table == crate::results::absolute(humans)
+                && crate::results::Format::of_listed(m.files.keys()) == opts.format
             {
                 // Nothing to resume: the run finished. Leave it as it is.
                 return Ok(crate::results::summarize_dir(
@@ -169,10 +173,11 @@ pub fn run_jobs(
             }
             if !opts.force {
                 return Err(RunError::from(ResultsError::Resume(format!(
-                    "{}: is complete, made with another configuration, seed, dyad count, shard or human table (its manifest: seed {}, shard {}); nothing to resume: pass --force instead of --resume to replace it",
+                    "{}: is complete, made with another configuration, seed, dyad count, shard, human table or --format (its manifest: seed {}, shard {}, format {}); nothing to resume: pass --force instead of --resume to replace it",
                     out.display(),
                     m.seed,
-                    m.shard
+                    m.shard,
+                    crate::results::Format::of_listed(m.files.keys())
                 ))));
             }
         }
@@ -284,6 +289,7 @@ pub fn run_jobs(
         opts.threads,
         opts.shard,
         start_unix,
+        opts.format,
     )?)
 }
 

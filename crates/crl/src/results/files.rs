@@ -19,6 +19,19 @@ pub const OUTPUT_FILES: [&str; 5] = [
     "summary.json",
 ];
 
+/// Every name a run's output may have in either format (the [`OUTPUT_FILES`] and the
+/// [`super::PARQUET_FILES`]): what a writer counts as its own in a directory.
+pub const KNOWN_OUTPUTS: [&str; 8] = [
+    "rounds.csv",
+    "dyads.csv",
+    "policies.csv",
+    "report.md",
+    "summary.json",
+    "rounds.parquet",
+    "dyads.parquet",
+    "policies.parquet",
+];
+
 /// The outputs of `crl humans`.
 pub const HUMANS_FILES: [&str; 3] = ["dyads.csv", "report.md", "summary.json"];
 

@@ -7,7 +7,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use super::schema::{DyadRow, PolicyRow, RoundRow, header};
-use super::{CSV_FILES, Manifest, ResultsError, Shard, bad, csv_err, finish, io, now_unix, verify};
+use super::{
+    Format, Manifest, ResultsError, Shard, TABLES, bad, csv_err, finish, io, now_unix, verify,
+};
 use crate::plan::Job;
 use crate::summary::Summary;
 
@@ -34,30 +36,32 @@ impl OfCondition for PolicyRow<'_> {
     }
 }
 
-/// Merge file `name` of the shards (in shard order) into `out` as `name.part`, read and written
-/// in its schema type `T`: each shard's file is ordered by job, then dyad, so every job's rows
-/// are taken shard by shard.
-fn merge_file<T: OfCondition>(
+/// Merge table `stem` of the shards (in shard order, each in its own format) into `out` as the
+/// CSV journal `stem.csv.part`, read and written in its schema type `T`: each shard's file is
+/// ordered by job, then dyad, so every job's rows are taken shard by shard.
+fn merge_file<T: OfCondition + 'static>(
     out: &Path,
-    shards: &[&PathBuf],
-    name: &str,
+    shards: &[(&PathBuf, Format)],
+    stem: &str,
     jobs: &[Job],
 ) -> Result<(), ResultsError> {
-    let target = crate::outdir::part(out, name);
+    let target = crate::outdir::part(out, &Format::Csv.file(stem));
     let want = header::<T>();
     let mut per_shard: Vec<BTreeMap<String, Vec<T>>> = Vec::new();
-    for dir in shards {
-        let p = dir.join(name);
-        let mut r = csv::Reader::from_path(&p).map_err(csv_err(&p))?;
-        let h = r.byte_headers().map_err(csv_err(&p))?;
-        let mut line = h.iter().collect::<Vec<_>>().join(&b","[..]);
-        line.push(b'\n');
-        if line != want {
-            return Err(bad(&p, "its header is not the header crl writes"));
+    for (dir, format) in shards {
+        let p = dir.join(format.file(stem));
+        if *format == Format::Csv {
+            let mut r = csv::Reader::from_path(&p).map_err(csv_err(&p))?;
+            let h = r.byte_headers().map_err(csv_err(&p))?;
+            let mut line = h.iter().collect::<Vec<_>>().join(&b","[..]);
+            line.push(b'\n');
+            if line != want {
+                return Err(bad(&p, "its header is not the header crl writes"));
+            }
         }
         let mut rows: BTreeMap<String, Vec<T>> = BTreeMap::new();
-        for row in r.deserialize::<T>() {
-            let row = row.map_err(csv_err(&p))?;
+        for row in super::rows::<T>(&p)? {
+            let row = row?;
             rows.entry(row.condition().to_string())
                 .or_default()
                 .push(row);
@@ -90,8 +94,19 @@ fn merge_file<T: OfCondition>(
 /// seed. Every shard is verified first ([`verify`]: its hashes, its conditions, every dyad of
 /// its slice); shards of different configurations or seeds, and a missing, duplicated or
 /// incomplete shard, are refused, naming it. `out` is opened as every results directory is
-/// ([`crate::outdir::open`]) and may not be one of the shards.
+/// ([`crate::outdir::open`]) and may not be one of the shards. The shards may be of either
+/// format; the merge is written in the first shard's (see [`merge_as`] to choose).
 pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, ResultsError> {
+    merge_as(out, shards, force, None)
+}
+
+/// [`merge`], written in `format` (`None`: the first shard's format).
+pub fn merge_as(
+    out: &Path,
+    shards: &[PathBuf],
+    force: bool,
+    format: Option<Format>,
+) -> Result<Summary, ResultsError> {
     if shards.is_empty() {
         return Err(bad(out, "no shard directories given"));
     }
@@ -165,10 +180,17 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Res
     )?;
     crate::outdir::clear(out)?;
     let jobs = first.jobs(&manifests[0].0)?;
-    let shard_dirs: Vec<&PathBuf> = by_index.values().collect();
-    merge_file::<RoundRow>(out, &shard_dirs, CSV_FILES[0], &jobs)?;
-    merge_file::<DyadRow>(out, &shard_dirs, CSV_FILES[1], &jobs)?;
-    merge_file::<PolicyRow>(out, &shard_dirs, CSV_FILES[2], &jobs)?;
+    let format_of: BTreeMap<&PathBuf, Format> = manifests
+        .iter()
+        .map(|(d, m)| (d, Format::of_listed(m.files.keys())))
+        .collect();
+    let shard_dirs: Vec<(&PathBuf, Format)> = by_index
+        .values()
+        .map(|d| (d, format_of.get(d).copied().unwrap_or_default()))
+        .collect();
+    merge_file::<RoundRow>(out, &shard_dirs, TABLES[0], &jobs)?;
+    merge_file::<DyadRow>(out, &shard_dirs, TABLES[1], &jobs)?;
+    merge_file::<PolicyRow>(out, &shard_dirs, TABLES[2], &jobs)?;
     // Recorded trajectories come along.
     for (dir, m) in &manifests {
         for t in m.files.keys().filter(|k| k.starts_with("trajectories/")) {
@@ -188,5 +210,6 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Res
         first.threads,
         Shard::ALL,
         now_unix(),
+        format.unwrap_or_else(|| Format::of_listed(first.files.keys())),
     )
 }

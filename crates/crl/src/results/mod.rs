@@ -1,6 +1,7 @@
 //! A results directory as a unit: one schema per output file ([`schema`]), the writer of a
 //! run's CSV files ([`writer`]), trajectories ([`trajectory`]), the checkpoint for resuming
 //! ([`checkpoint`]), the manifest ([`manifest`]), shards ([`shard`]) and their [`merge`],
+//! the Parquet format of the tables ([`format`]),
 //! [`verify`], and the summary computed from the files themselves ([`summarize`]).
 //!
 //! One code path makes every `summary.json`: [`summarize()`] reads `rounds.csv` and
@@ -18,6 +19,7 @@ use std::path::{Path, PathBuf};
 pub mod checkpoint;
 pub(crate) mod digest;
 pub mod files;
+pub mod format;
 pub mod manifest;
 pub mod merge;
 pub mod schema;
@@ -30,11 +32,12 @@ pub mod writer;
 pub use checkpoint::Checkpoint;
 pub(crate) use files::hex;
 pub use files::{
-    CSV_FILES, HUMANS_FILES, OUTPUT_FILES, absolute, file_hash, now_unix, trajectory_names,
-    trajectory_path, write_all,
+    CSV_FILES, HUMANS_FILES, KNOWN_OUTPUTS, OUTPUT_FILES, absolute, file_hash, now_unix,
+    trajectory_names, trajectory_path, write_all,
 };
+pub use format::{Format, PARQUET_FILES, TABLES, rows};
 pub use manifest::Manifest;
-pub use merge::merge;
+pub use merge::{merge, merge_as};
 pub use shard::{Shard, ShardParseError};
 pub use summarize::{accumulate, finish, summarize, summarize_dir, write_humans};
 pub use trajectory::{Trajectory, TrajectoryError, read_trajectory};
@@ -68,6 +71,14 @@ pub enum ResultsError {
         path: PathBuf,
         /// What is wrong.
         message: String,
+    },
+    /// A Parquet file could not be read or written.
+    #[error("{path}: {source}")]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: ::parquet::errors::ParquetError,
     },
     /// A file's SHA-256 is not the one its manifest records.
     #[error("{path}: SHA-256 {got} does not match the manifest's {want}")]

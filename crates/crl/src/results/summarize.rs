@@ -1,5 +1,6 @@
-//! The summary of a results directory computed from its CSV files themselves, the finish of a
-//! run (summary, report, manifest, commit) and the results of `crl humans`.
+//! The summary of a results directory computed from its tables themselves (CSV or Parquet), the
+//! finish of a run (summary, report, tables in their format, manifest, commit) and the results
+//! of `crl humans`.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -7,18 +8,18 @@ use std::path::Path;
 use crl_game::TimeoutKind;
 use crl_metrics::{Code, DyadStability};
 
-use super::schema::{DyadRow, RoundRow};
+use super::schema::{DyadRow, PolicyRow, RoundRow};
 use super::{
-    HUMANS_FILES, Manifest, OUTPUT_FILES, ResultsError, Shard, absolute, bad, csv_err, now_unix,
-    resolved_configs, trajectory_names,
+    CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, Shard, absolute, bad, csv_err,
+    now_unix, resolved_configs, rows, trajectory_names,
 };
 use crate::config::ConditionSection;
 use crate::plan::Job;
 use crate::score::ConditionAccumulator;
 use crate::summary::{ConditionSummary, PayoffJson, Summary};
 
-/// Rebuild every job's accumulator from the CSV files of a directory (`rounds` and `dyads` are
-/// the paths, `.part` or final).
+/// Rebuild every job's accumulator from the tables of a directory (`rounds` and `dyads` are
+/// the paths, `.part` or final, CSV or Parquet by their names).
 pub fn accumulate(
     rounds: &Path,
     dyads: &Path,
@@ -36,9 +37,8 @@ pub fn accumulate(
             .copied()
             .ok_or_else(|| bad(p, format!("condition `{c}` is not in the configuration")))
     };
-    let mut r = csv::Reader::from_path(dyads).map_err(csv_err(dyads))?;
-    for row in r.deserialize::<DyadRow>() {
-        let d = row.map_err(csv_err(dyads))?;
+    for row in rows::<DyadRow>(dyads)? {
+        let d = row?;
         let a = &mut accs[find(dyads, &d.condition)?];
         a.efficiency.push(d.efficiency);
         a.fairness.push(d.fairness);
@@ -48,7 +48,6 @@ pub fn accumulate(
         a.replays += d.replays.unwrap_or(0) as u64;
     }
     // Stability from the per-round codes, dyad by dyad.
-    let mut r = csv::Reader::from_path(rounds).map_err(csv_err(rounds))?;
     let mut cur: Option<(usize, u32)> = None;
     let (mut out, mut dir) = (Vec::new(), Vec::new());
     let flush = |key: Option<(usize, u32)>,
@@ -61,8 +60,8 @@ pub fn accumulate(
         out.clear();
         dir.clear();
     };
-    for row in r.deserialize::<RoundRow>() {
-        let row = row.map_err(csv_err(rounds))?;
+    for row in rows::<RoundRow>(rounds)? {
+        let row = row?;
         let key = (find(rounds, &row.condition)?, row.dyad);
         if cur != Some(key) {
             flush(cur, &mut out, &mut dir, &mut accs);
@@ -120,7 +119,8 @@ pub fn summarize(
     Ok(summary)
 }
 
-/// [`summarize`] of the final `rounds.csv` and `dyads.csv` of a results directory.
+/// [`summarize`] of the final `rounds` and `dyads` tables of a complete results directory, in
+/// the format its manifest lists.
 pub fn summarize_dir(
     dir: &Path,
     name: &str,
@@ -128,20 +128,23 @@ pub fn summarize_dir(
     jobs: &[Job],
     humans: Option<&Path>,
 ) -> Result<Summary, ResultsError> {
+    let format = Format::of_listed(Manifest::read(dir)?.files.keys());
     summarize(
         name,
         seed,
         jobs,
-        &dir.join("rounds.csv"),
-        &dir.join("dyads.csv"),
+        &dir.join(format.file("rounds")),
+        &dir.join(format.file("dyads")),
         humans,
     )
 }
 
 /// Finish a run atomically: `rounds.csv`, `dyads.csv` and `policies.csv` are complete as
 /// `.part` files; the summary is computed from them, `report.md.part` and
-/// `summary.json.part` are written beside them, and [`crate::outdir::commit`] writes the
-/// manifest as the commit record and renames everything into place, `manifest.json` last.
+/// `summary.json.part` are written beside them, in [`Format::Parquet`] each CSV journal is
+/// converted into `NAME.parquet.part`, and [`crate::outdir::commit`] writes the manifest (of
+/// the tables in `format`) as the commit record and renames everything into place,
+/// `manifest.json` last; a CSV journal the manifest does not list goes with the commit.
 #[allow(clippy::too_many_arguments)]
 pub fn finish(
     dir: &Path,
@@ -152,6 +155,7 @@ pub fn finish(
     threads: usize,
     shard: Shard,
     start_unix: u64,
+    format: Format,
 ) -> Result<Summary, ResultsError> {
     use crate::outdir::{part, write_synced};
     let summary = summarize(
@@ -164,7 +168,15 @@ pub fn finish(
     )?;
     write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
     write_synced(&part(dir, "summary.json"), &summary_json(&summary)?)?;
-    let mut outputs: Vec<String> = OUTPUT_FILES.map(String::from).to_vec();
+    if format == Format::Parquet {
+        use super::format::csv_to_parquet;
+        let [r, d, p] = Format::Parquet.tables().map(|t| part(dir, &t));
+        let [rc, dc, pc] = CSV_FILES.map(|t| part(dir, t));
+        csv_to_parquet::<RoundRow>(&rc, &r)?;
+        csv_to_parquet::<DyadRow>(&dc, &d)?;
+        csv_to_parquet::<PolicyRow>(&pc, &p)?;
+    }
+    let mut outputs: Vec<String> = format.outputs().to_vec();
     outputs.extend(trajectory_names(dir)?);
     let m = Manifest::new(
         dir,

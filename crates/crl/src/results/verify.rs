@@ -5,8 +5,8 @@ use std::path::Path;
 
 use super::schema::{DyadRow, PolicyRow, RoundRow};
 use super::{
-    CSV_FILES, HUMANS_FILES, Manifest, OUTPUT_FILES, ResultsError, bad, config_hash, csv_err,
-    file_hash, io, trajectory_names,
+    CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, bad, config_hash, file_hash, io, rows,
+    trajectory_names,
 };
 
 /// Re-check a results directory against its manifest: the manifest itself (its digest, so no
@@ -26,12 +26,16 @@ pub fn verify(dir: &Path) -> Result<Vec<String>, ResultsError> {
     if m.config_hash != config_hash(&m.resolved_config) {
         return Err(bad(&mp, "config_hash does not match resolved_config"));
     }
-    let required: &[&str] = if m.resolved_config.is_empty() {
-        &HUMANS_FILES
+    // A run's outputs in the format of its tables (the manifest lists `rounds.parquet` or
+    // `rounds.csv`; a listed file of the other format is refused below as not an output).
+    let format = Format::of_listed(m.files.keys());
+    let run_outputs = format.outputs();
+    let required: Vec<&str> = if m.resolved_config.is_empty() {
+        HUMANS_FILES.to_vec()
     } else {
-        &OUTPUT_FILES
+        run_outputs.iter().map(String::as_str).collect()
     };
-    for r in required {
+    for r in &required {
         if !m.files.contains_key(*r) {
             return Err(bad(&mp, format!("lists no `{r}`: an entry was removed")));
         }
@@ -73,23 +77,23 @@ pub fn verify(dir: &Path) -> Result<Vec<String>, ResultsError> {
         checked.push(name.clone());
     }
     if !m.resolved_config.is_empty() {
-        check_rows(dir, &m)?;
+        check_rows(dir, &m, format)?;
     }
     Ok(checked)
 }
 
 /// A row that belongs to one dyad of one condition.
-trait Keyed: serde::de::DeserializeOwned {
+trait Keyed: serde::de::DeserializeOwned + 'static {
     fn key(&self) -> (&str, u32);
 }
 
-impl Keyed for RoundRow<'_> {
+impl Keyed for RoundRow<'static> {
     fn key(&self) -> (&str, u32) {
         (&self.condition, self.dyad)
     }
 }
 
-impl Keyed for PolicyRow<'_> {
+impl Keyed for PolicyRow<'static> {
     fn key(&self) -> (&str, u32) {
         (&self.condition, self.dyad)
     }
@@ -98,11 +102,10 @@ impl Keyed for PolicyRow<'_> {
 /// Rows of a file grouped by (condition, dyad) in file order, with their counts; a key seen
 /// again after another is refused (a file is ordered by condition, then dyad).
 fn groups<T: Keyed>(p: &Path) -> Result<Vec<(String, u32, u64)>, ResultsError> {
-    let mut r = csv::Reader::from_path(p).map_err(csv_err(p))?;
     let mut out: Vec<(String, u32, u64)> = Vec::new();
     let mut seen = std::collections::HashSet::new();
-    for (i, row) in r.deserialize::<T>().enumerate() {
-        let row = row.map_err(csv_err(p))?;
+    for (i, row) in rows::<T>(p)?.enumerate() {
+        let row = row?;
         let (condition, dyad) = row.key();
         match out.last_mut() {
             Some(last) if last.0 == condition && last.1 == dyad => last.2 += 1,
@@ -125,8 +128,9 @@ fn groups<T: Keyed>(p: &Path) -> Result<Vec<(String, u32, u64)>, ResultsError> {
     Ok(out)
 }
 
-/// The rows of a run's CSV files against its manifest (see [`verify`]).
-fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
+/// The rows of a run's tables against its manifest (see [`verify`]); in Parquet, a row's
+/// "line" is its row number plus one, as in the CSV it was made from.
+fn check_rows(dir: &Path, m: &Manifest, format: Format) -> Result<(), ResultsError> {
     let mp = Manifest::path(dir);
     let jobs = m.jobs(dir)?;
     let mut expected: Vec<(&str, u32)> = Vec::new();
@@ -145,7 +149,13 @@ fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
         }
     }
     let headers = super::writer::csv_headers();
-    for (name, h) in CSV_FILES.iter().zip(&headers) {
+    // A Parquet file's schema is checked as it is read.
+    let csv_names = if format == Format::Csv {
+        &CSV_FILES[..]
+    } else {
+        &[]
+    };
+    for (name, h) in csv_names.iter().zip(&headers) {
         let p = dir.join(name);
         let mut first = Vec::with_capacity(h.len());
         let f = std::fs::File::open(&p).map_err(io(&p))?;
@@ -157,11 +167,10 @@ fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
             return Err(bad(&p, "its header is not the header crl writes"));
         }
     }
-    let dp = dir.join("dyads.csv");
-    let mut r = csv::Reader::from_path(&dp).map_err(csv_err(&dp))?;
+    let dp = dir.join(format.file("dyads"));
     let mut rounds_of = Vec::with_capacity(expected.len());
-    for (i, row) in r.deserialize::<DyadRow>().enumerate() {
-        let k = row.map_err(csv_err(&dp))?;
+    for (i, row) in rows::<DyadRow>(&dp)?.enumerate() {
+        let k = row?;
         let Some(&(c, d)) = expected.get(i) else {
             return Err(bad(
                 &dp,
@@ -211,11 +220,8 @@ fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
         ));
     }
     let per_dyad_policies = 2 * crl_adaptive::State::ALL.len() as u64;
-    for (name, want) in [
-        ("rounds.csv", None),
-        ("policies.csv", Some(per_dyad_policies)),
-    ] {
-        let p = dir.join(name);
+    for (stem, want) in [("rounds", None), ("policies", Some(per_dyad_policies))] {
+        let p = dir.join(format.file(stem));
         let g = if want.is_some() {
             groups::<PolicyRow>(&p)?
         } else {
@@ -246,7 +252,10 @@ fn check_rows(dir: &Path, m: &Manifest) -> Result<(), ResultsError> {
             };
             return Err(bad(
                 &p,
-                format!("does not cover the dyads of dyads.csv: {what}"),
+                format!(
+                    "does not cover the dyads of {}: {what}",
+                    format.file("dyads")
+                ),
             ));
         }
         let wants: Vec<u64> = match want {
