@@ -293,3 +293,56 @@ fn a_recorded_dyad_of_a_parquet_run_replays() {
     assert!(std::fs::metadata(&page).unwrap().len() > 1000);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Killed (kill -9) between two batches, a Parquet run resumed with `--resume --format parquet`
+/// at another thread count gives the bytes of an uninterrupted one.
+#[test]
+fn a_parquet_run_killed_mid_run_resumes_to_the_same_bytes() {
+    let scaling = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scaling.toml");
+    let scaling_run = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_crl"));
+        c.arg("run")
+            .arg(&scaling)
+            .args(["--dyads", "40", "--quiet", "--format", "parquet", "--out"])
+            .arg(out)
+            .args(extra);
+        c
+    };
+    let reference = tmp("mid-ref");
+    ok(scaling_run(&reference, &[]).output().unwrap());
+    let out = tmp("mid-killed");
+    let mut child = scaling_run(&out, &["--batch", "2", "--threads", "1"])
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    loop {
+        let cp = std::fs::read_to_string(out.join("checkpoint.json")).unwrap_or_default();
+        let next: u32 = cp
+            .split("\"next_dyad\":")
+            .nth(1)
+            .and_then(|s| s.trim_start().split(|c: char| !c.is_ascii_digit()).next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0);
+        if next >= 4 {
+            break;
+        }
+        assert!(
+            t.elapsed() < std::time::Duration::from_secs(60),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!out.join("manifest.json").exists());
+    assert!(!out.join("rounds.parquet").exists());
+    assert!(out.join("rounds.csv.part").exists());
+    ok(scaling_run(&out, &["--resume", "--threads", "2"])
+        .output()
+        .unwrap());
+    only_parquet(&out);
+    same_files(&reference, &out, &PARQUET);
+    for d in [reference, out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
