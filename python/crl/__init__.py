@@ -147,6 +147,7 @@ def run(
     preset: Optional[str] = None,
     out: Optional[Union[str, os.PathLike]] = None,
     force: bool = False,
+    format: str = "csv",
 ) -> Result:
     """Run an experiment as `crl run CONFIG` does and return its results.
 
@@ -155,7 +156,9 @@ def run(
     `--set KEY=VALUE` strings, `dyads`, `seed`, `threads` and `preset` the flags of the same
     names. With `out`, the results directory is written there (the same files, manifest and
     guarantees as `crl run --out`; `force` as `--force`); without it, in a temporary directory
-    that is removed. The run releases the GIL.
+    that is removed. `format="parquet"` writes the tables as `rounds.parquet`, `dyads.parquet`
+    and `policies.parquet` (as `--format parquet`; the frames are the same). The run releases
+    the GIL.
 
     Raises `ConfigError` (a bad file, key, value or flag; also a `ValueError`), `LearnerError`
     (a learner that cannot be built), `ResultsError` (`out` holds results and `force` is not
@@ -169,6 +172,7 @@ def run(
         threads=threads or 0,
         preset=preset,
         force=force,
+        format=format,
     )
     if out is not None:
         out = Path(out)

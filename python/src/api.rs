@@ -374,7 +374,7 @@ impl Source {
 
 /// Run an experiment (file or dict) into `out`, as `crl run CONFIG --out OUT` does.
 #[pyfunction]
-#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false))]
+#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false, format="csv"))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -386,8 +386,13 @@ fn run(
     threads: usize,
     preset: Option<String>,
     force: bool,
+    format: &str,
 ) -> PyResult<()> {
     let source = Source::of(config)?;
+    let format: crl::results::Format =
+        format.parse().map_err(|e: crl::results::UnknownFormat| {
+            raise(py, Kind::Config, format!("format: {e}"))
+        })?;
     let mut args = RunArgs {
         config: source.name(),
         out,
@@ -402,7 +407,7 @@ fn run(
         shard: None,
         batch: 1024,
         record: Vec::new(),
-        format: Default::default(),
+        format,
     };
     let registry = crate::learners::registry();
     detached(py, || {

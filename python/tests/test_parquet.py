@@ -17,35 +17,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-#: The release profile `.ci/run` builds with (the same bytes, faster to build).
-RELEASE_ENV = {
-    "CARGO_PROFILE_RELEASE_LTO": "off",
-    "CARGO_PROFILE_RELEASE_CODEGEN_UNITS": "16",
-    "CARGO_PROFILE_RELEASE_DEBUG": "0",
-}
+from conftest import ROOT
 
 TABLES = ["rounds", "dyads", "policies"]
 
 
 @pytest.fixture(scope="module")
-def crl_release() -> Path:
-    """The release `crl`: `CRL_BIN`, or built from this checkout by cargo."""
-    given = os.environ.get("CRL_BIN")
-    if given:
-        return Path(given)
-    subprocess.run(
-        ["cargo", "build", "--release", "--locked", "-q", "-p", "crl-cli", "--bin", "crl"],
-        cwd=ROOT,
-        env={**os.environ, **RELEASE_ENV},
-        check=True,
-    )
-    return ROOT / "target" / "release" / "crl"
-
-
-@pytest.fixture(scope="module")
-def runs(crl_release: Path, tmp_path_factory) -> dict[str, Path]:
+def runs(crl_bin: Path, tmp_path_factory) -> dict[str, Path]:
     """The paper's experiment, 4 dyads per condition, written once as CSV and once as Parquet."""
     base = tmp_path_factory.mktemp("formats")
     out = {}
@@ -53,7 +31,7 @@ def runs(crl_release: Path, tmp_path_factory) -> dict[str, Path]:
         out[fmt] = base / fmt
         subprocess.run(
             [
-                os.fspath(crl_release),
+                os.fspath(crl_bin),
                 "run",
                 "experiments/paper.toml",
                 "--dyads",
@@ -123,3 +101,16 @@ def test_empty_cells_are_nulls_in_parquet(runs):
     assert str(rounds.schema.field("timeout").type) == "bool"
     player = papq.read_table(runs["parquet"] / "policies.parquet").schema.field("player")
     assert str(player.type) == "int32" and not player.nullable
+
+
+def test_crl_run_with_format_parquet_writes_the_binarys_bytes(runs, tmp_path):
+    import crl
+
+    r = crl.run("experiments/paper.toml", dyads=4, out=tmp_path / "py", format="parquet")
+    for t in TABLES:
+        assert (tmp_path / "py" / f"{t}.parquet").read_bytes() == (
+            runs["parquet"] / f"{t}.parquet"
+        ).read_bytes(), t
+    pd.testing.assert_frame_equal(r.dyads, pd.read_parquet(runs["parquet"] / "dyads.parquet"))
+    with pytest.raises(crl.ConfigError, match="unknown format `feather`: csv or parquet"):
+        crl.run("experiments/paper.toml", dyads=1, format="feather")

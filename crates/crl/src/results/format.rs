@@ -105,13 +105,18 @@ impl std::fmt::Display for Format {
     }
 }
 
+/// A format name that is neither `csv` nor `parquet`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown format `{0}`: csv or parquet")]
+pub struct UnknownFormat(pub String);
+
 impl std::str::FromStr for Format {
-    type Err = String;
+    type Err = UnknownFormat;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Format::ALL
             .into_iter()
             .find(|f| f.as_str() == s)
-            .ok_or_else(|| format!("unknown format `{s}`: csv or parquet"))
+            .ok_or_else(|| UnknownFormat(s.to_string()))
     }
 }
 
@@ -567,11 +572,9 @@ mod tests {
         assert_eq!(Format::of_path(Path::new("a/rounds.csv.part")), Format::Csv);
         assert_eq!(Format::Parquet.tables()[1], "dyads.parquet");
         assert_eq!("parquet".parse::<Format>(), Ok(Format::Parquet));
-        assert!(
-            "feather"
-                .parse::<Format>()
-                .unwrap_err()
-                .contains("csv or parquet")
+        assert_eq!(
+            "feather".parse::<Format>().unwrap_err().to_string(),
+            "unknown format `feather`: csv or parquet"
         );
     }
 

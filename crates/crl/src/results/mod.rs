@@ -35,7 +35,7 @@ pub use files::{
     CSV_FILES, HUMANS_FILES, KNOWN_OUTPUTS, OUTPUT_FILES, absolute, file_hash, now_unix,
     trajectory_names, trajectory_path, write_all,
 };
-pub use format::{Format, PARQUET_FILES, TABLES, rows};
+pub use format::{Format, PARQUET_FILES, TABLES, UnknownFormat, rows};
 pub use manifest::Manifest;
 pub use merge::{merge, merge_as};
 pub use shard::{Shard, ShardParseError};
