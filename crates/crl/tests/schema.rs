@@ -65,14 +65,14 @@ fn dyads_csv_carries_each_conditions_factors_and_the_seed_in_halves() {
             .find(|c| c.name == d.condition)
             .unwrap();
         assert_eq!(d.model, c.model.as_str());
-        assert_eq!(d.mode, c.model.mode().as_str());
+        assert_eq!(d.mode, c.mode().as_str());
         assert_eq!((d.payoff_high, d.payoff_low), (c.payoff.high, c.payoff.low));
         assert_eq!(
             [d.learner_1.as_ref(), d.learner_2.as_ref()],
             ["actor-critic", "actor-critic"]
         );
         assert_eq!(d.game_id, "");
-        let seed = crl::seed::dyad_seed(exp.experiment.seed, &c.name, d.dyad as u64);
+        let seed = crl_sim::seed::dyad_seed(exp.experiment.seed, &c.name, d.dyad as u64);
         assert_eq!(d.seed(), Some(seed));
         assert_eq!(join_seed(d.seed_hi.unwrap(), d.seed_lo.unwrap()), seed);
         assert_eq!(d.high_1 + d.high_2 + d.ties, d.rounds);

@@ -7,8 +7,8 @@ use std::path::Path;
 /// What drawing on an SVG area can fail with: plotters' own error over the SVG backend's I/O.
 type DrawError = plotters::drawing::DrawingAreaErrorKind<std::io::Error>;
 
-use crl::config::Model;
-use crl::summary::{ConditionSummary, Summary, SummaryModel, TestEntry};
+use crl::Model;
+use crl::{ConditionSummary, Summary, SummaryModel, TestEntry};
 use crl_game::Mode;
 use crl_metrics::stats::TestKind;
 use crl_metrics::{Code, MeanSe, Metric};
@@ -68,7 +68,7 @@ pub fn write_png(svg: &Path) -> Result<std::path::PathBuf, FigureError> {
     );
     let png = svg.with_extension("png");
     let bytes = pixmap.encode_png().fig(&png)?;
-    crl::run::write_all(&png, &bytes).fig(&png)?;
+    crl::write_all(&png, &bytes).fig(&png)?;
     Ok(png)
 }
 
@@ -386,13 +386,13 @@ pub fn paper_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
 /// ablations.
 pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
     let models = [
-        (Model::Crl, "full CRL", MODEL_DYNAMIC),
+        (Model::CRL, "full CRL", MODEL_DYNAMIC),
         (
-            Model::ReactiveOnly,
+            Model::REACTIVE_ONLY,
             "reactive layer only",
             RGBColor(44, 160, 44),
         ),
-        (Model::AdaptiveOnly, "adaptive layer only", MODEL_BALLISTIC),
+        (Model::ADAPTIVE_ONLY, "adaptive layer only", MODEL_BALLISTIC),
     ];
     stakes_grid(
         path,
@@ -413,7 +413,7 @@ pub fn ablation_figure(s: &Summary, path: &Path) -> Result<(), FigureError> {
                 .iter()
                 .filter_map(|(m, label, color)| {
                     find(s, |c| {
-                        c.payoff.high == high && c.model == SummaryModel::Model(*m)
+                        c.payoff.high == high && c.model == SummaryModel::Model(Model::new(*m))
                     })
                     .map(|c| Bar {
                         label: label.to_string(),
@@ -1087,10 +1087,10 @@ mod tests {
             series: series.map(str::to_string),
             summary: ConditionSummary {
                 name: "c".into(),
-                model: SummaryModel::Model(Model::Crl),
+                model: SummaryModel::Model(Model::new(Model::CRL)),
                 mode: Mode::Dynamic,
                 learners: vec![],
-                payoff: crl::summary::PayoffJson {
+                payoff: crl::PayoffJson {
                     high: 4.0,
                     low: 1.0,
                 },
