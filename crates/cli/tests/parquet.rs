@@ -8,32 +8,20 @@ use std::process::{Command, Output};
 use crl::results::rows;
 use crl::results::schema::{DyadRow, PolicyRow, RoundRow};
 
+mod support;
+use support::{ok, same_files, text, wait_for_checkpoint};
+
 fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml")
+    support::experiment("paper")
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("crl-parquet-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "{}", text(&o));
-    o
+    support::tmp("crl-parquet", name)
 }
 
 /// `crl run experiments/paper.toml --dyads 3 --quiet --out OUT EXTRA...`.
 fn run(out: &Path, extra: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_crl"));
+    let mut c = support::crl();
     c.arg("run")
         .arg(paper())
         .args(["--dyads", "3", "--quiet", "--out"])
@@ -43,10 +31,7 @@ fn run(out: &Path, extra: &[&str]) -> Command {
 }
 
 fn crl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_crl"))
-        .args(args)
-        .output()
-        .unwrap()
+    support::crl().args(args).output().unwrap()
 }
 
 fn s(p: &Path) -> &str {
@@ -60,19 +45,6 @@ const PARQUET: [&str; 5] = [
     "summary.json",
     "report.md",
 ];
-
-fn same_files(a: &Path, b: &Path, files: &[&str]) {
-    for f in files {
-        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
-        let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
-        assert!(
-            x == y,
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
-}
 
 /// The files of a complete Parquet directory: its outputs and manifest, no CSV, no temporary.
 fn only_parquet(d: &Path) {
@@ -298,9 +270,9 @@ fn a_recorded_dyad_of_a_parquet_run_replays() {
 /// at another thread count gives the bytes of an uninterrupted one.
 #[test]
 fn a_parquet_run_killed_mid_run_resumes_to_the_same_bytes() {
-    let scaling = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scaling.toml");
+    let scaling = support::experiment("scaling");
     let scaling_run = |out: &Path, extra: &[&str]| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_crl"));
+        let mut c = support::crl();
         c.arg("run")
             .arg(&scaling)
             .args(["--dyads", "40", "--quiet", "--format", "parquet", "--out"])
@@ -314,24 +286,7 @@ fn a_parquet_run_killed_mid_run_resumes_to_the_same_bytes() {
     let mut child = scaling_run(&out, &["--batch", "2", "--threads", "1"])
         .spawn()
         .unwrap();
-    let t = std::time::Instant::now();
-    loop {
-        let cp = std::fs::read_to_string(out.join("checkpoint.json")).unwrap_or_default();
-        let next: u32 = cp
-            .split("\"next_dyad\":")
-            .nth(1)
-            .and_then(|s| s.trim_start().split(|c: char| !c.is_ascii_digit()).next())
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(0);
-        if next >= 4 {
-            break;
-        }
-        assert!(
-            t.elapsed() < std::time::Duration::from_secs(60),
-            "no checkpoint appeared"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    wait_for_checkpoint(&out, 4);
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!out.join("manifest.json").exists());

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 mod support;
 
-use support::{crl, ok, run, same_outputs, text};
+use support::{crl, ok, run, same_outputs, text, wait_for_checkpoint};
 
 fn scaling() -> PathBuf {
     support::experiment("scaling")
@@ -36,24 +36,7 @@ fn a_killed_run_is_visibly_incomplete_and_resumes_to_the_same_bytes() {
     .spawn()
     .unwrap();
     // Wait for a few checkpoints, then kill -9.
-    let t = Instant::now();
-    loop {
-        let cp = std::fs::read_to_string(out.join("checkpoint.json")).unwrap_or_default();
-        let next: u32 = cp
-            .split("\"next_dyad\":")
-            .nth(1)
-            .and_then(|s| s.trim_start().split(|c: char| !c.is_ascii_digit()).next())
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(0);
-        if next >= 6 {
-            break;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "no checkpoint appeared"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_checkpoint(&out, 6);
     child.kill().unwrap();
     child.wait().unwrap();
     // Visibly incomplete: no manifest, no summary, no finished-looking CSV.

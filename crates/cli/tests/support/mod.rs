@@ -1,4 +1,5 @@
-//! What the end-to-end tests of the results directory share (`results_dir.rs`, `robust.rs`):
+//! What the end-to-end tests of the results directory share (`results_dir.rs`, `robust.rs`,
+//! `parquet.rs`):
 //! the binary, the repository's experiment files, scratch folders, the outputs of a run and
 //! their comparison.
 
@@ -65,7 +66,12 @@ pub const OUTPUTS: [&str; 5] = [
 
 /// Assert that the two results directories hold the same bytes in every one of [`OUTPUTS`].
 pub fn same_outputs(a: &Path, b: &Path) {
-    for f in OUTPUTS {
+    same_files(a, b, &OUTPUTS);
+}
+
+/// Assert that the two results directories hold the same bytes in every one of `files`.
+pub fn same_files(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
         let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
         let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
         assert!(
@@ -74,5 +80,29 @@ pub fn same_outputs(a: &Path, b: &Path) {
             a.display(),
             b.display()
         );
+    }
+}
+
+/// Wait until the run writing `out` has checkpointed at least `dyads` dyads (its
+/// `checkpoint.json`'s `next_dyad`), for at most a minute.
+pub fn wait_for_checkpoint(out: &Path, dyads: u32) {
+    let t = std::time::Instant::now();
+    loop {
+        let cp = std::fs::read_to_string(out.join("checkpoint.json")).unwrap_or_default();
+        let next: u32 = cp
+            .split("\"next_dyad\":")
+            .nth(1)
+            .and_then(|s| s.trim_start().split(|c: char| !c.is_ascii_digit()).next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0);
+        if next >= dyads {
+            return;
+        }
+        assert!(
+            t.elapsed() < std::time::Duration::from_secs(60),
+            "no checkpoint appeared in {}",
+            out.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
     }
 }
