@@ -291,7 +291,7 @@ fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
 }
 
 /// A TOML value as Python: tables as dicts, arrays as lists, datetimes as their text.
-fn to_py_value<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_py_value<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
         toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),

@@ -31,7 +31,7 @@ use pyo3::exceptions::{
 };
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyString};
 use rand::{Rng as _, RngCore};
 
 /// A Python learner as registered: its factory and the keys of `[adaptive.params.NAME]`.
@@ -148,31 +148,9 @@ fn action_of(v: &Bound<'_, PyAny>, vocab: &Vocab) -> Option<Action> {
     Action::ALL.into_iter().find(|a| a.as_str() == s)
 }
 
-/// A TOML value as the Python value a factory gets.
-fn to_py<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
-        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
-        toml::Value::Float(f) => f.into_pyobject(py)?.into_any(),
-        toml::Value::Boolean(b) => b.into_pyobject(py)?.to_owned().into_any(),
-        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
-        toml::Value::Array(a) => {
-            let l = PyList::empty(py);
-            for x in a {
-                l.append(to_py(py, x)?)?;
-            }
-            l.into_any()
-        }
-        toml::Value::Table(t) => table_to_py(py, t)?.into_any(),
-    })
-}
-
+/// A TOML table as the dict a factory gets.
 fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (k, v) in t {
-        d.set_item(k, to_py(py, v)?)?;
-    }
-    Ok(d)
+    Ok(crate::api::to_py_value(py, &toml::Value::Table(t.clone()))?.cast_into::<PyDict>()?)
 }
 
 /// Where the conformance check collects what its learners raised: (high payoff, message).
