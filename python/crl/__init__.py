@@ -204,6 +204,7 @@ def run(
     out: Optional[Union[str, os.PathLike]] = None,
     force: bool = False,
     resume: bool = False,
+    format: str = "csv",
 ) -> Result:
     """Run an experiment as `crl run CONFIG` does and return its results.
 
@@ -214,7 +215,9 @@ def run(
     the results directory is written there (the same files, manifest and guarantees as `crl run
     --out`; `force` as `--force`; `resume` as `--resume`: finish the interrupted run in `out`
     from its checkpoint, given the same arguments); without it, in a temporary directory that is
-    removed. The run releases the GIL.
+    removed. `format="parquet"` writes the tables as `rounds.parquet`,
+    `dyads.parquet` and `policies.parquet` (as `--format parquet`; the frames are the same). The
+    run releases the GIL.
 
     Raises `ConfigError` (a bad file, key, value or flag; also a `ValueError`), `LearnerError`
     (a learner that cannot be built), `ResultsError` (`out` holds results and `force` is not
@@ -229,6 +232,7 @@ def run(
         preset=preset,
         force=force,
         resume=resume,
+        format=format,
     )
     if resume and out is None:
         raise ConfigError("resume=True: give the `out` of the interrupted run")

@@ -297,7 +297,7 @@ fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
 }
 
 /// A TOML value as Python: tables as dicts, arrays as lists, datetimes as their text.
-fn to_py_value<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_py_value<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
         toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
@@ -381,7 +381,7 @@ impl Source {
 /// Run an experiment (file or dict) into `out`, as `crl run CONFIG --out OUT` does (`resume`:
 /// `--resume`, finish the interrupted run in `out` from its checkpoint).
 #[pyfunction]
-#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false, resume=false))]
+#[pyo3(signature = (config, out, *, set=Vec::new(), dyads=None, seed=None, threads=0, preset=None, force=false, resume=false, format="csv"))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -394,8 +394,13 @@ fn run(
     preset: Option<String>,
     force: bool,
     resume: bool,
+    format: &str,
 ) -> PyResult<()> {
     let source = Source::of(config)?;
+    let format: crl::results::Format =
+        format.parse().map_err(|e: crl::results::UnknownFormat| {
+            raise(py, Kind::Config, format!("format: {e}"))
+        })?;
     let mut args = RunArgs {
         config: source.name(),
         out,
@@ -410,6 +415,7 @@ fn run(
         shard: None,
         batch: 1024,
         record: Vec::new(),
+        format,
     };
     let registry = crate::learners::registry();
     detached(py, || {

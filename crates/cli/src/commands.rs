@@ -63,6 +63,7 @@ pub fn run_loaded(
     opts.threads = a.threads;
     opts.force = a.force;
     opts.resume = a.resume;
+    opts.format = a.format;
     if a.batch == 0 {
         return Err(CliError::Flag(
             "--batch 0: at least 1 dyad per batch".into(),
@@ -167,7 +168,7 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
 
 /// `crl merge`: merge shard directories into one.
 pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
-    let summary = crl::results::merge(&a.out, &a.shards, a.force)?;
+    let summary = crl::results::merge_as(&a.out, &a.shards, a.force, a.format)?;
     say(&format!(
         "{}merged {} shards into {}\n",
         summary.table(),
