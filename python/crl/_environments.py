@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any, Mapping, Optional, Sequence, Union
 
@@ -30,7 +29,7 @@ def _dyad(config: Config, condition, set, learners, external, rounds, trajectori
         trajectories=trajectories,
     )
     if isinstance(config, Mapping):
-        return _crl.Dyad(json=json.dumps(config), **kw)
+        return _crl.Dyad(dict(config), **kw)
     return _crl.Dyad(os.fspath(config), **kw)
 
 

@@ -321,8 +321,8 @@ pub fn to_py_value<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py,
     })
 }
 
-/// Where an experiment comes from.
-enum Source {
+/// Where an experiment comes from: a file or a dict (`crl.run`, `crl.check` and `crl.env` alike).
+pub enum Source {
     /// An experiment file.
     File(PathBuf),
     /// A dict, as the TOML text of its values.
@@ -330,7 +330,8 @@ enum Source {
 }
 
 impl Source {
-    fn of(config: &Bound<'_, PyAny>) -> PyResult<Self> {
+    /// The experiment `config` names: a path, or a dict of an experiment file's shape.
+    pub fn of(config: &Bound<'_, PyAny>) -> PyResult<Self> {
         let py = config.py();
         if config.cast::<PyDict>().is_ok() {
             let doc = to_toml(config, "")?;
@@ -356,7 +357,7 @@ impl Source {
 
     /// Load the experiment with `set` (`--preset` first, as the CLI passes it), as
     /// `crl run`/`crl check` load a file.
-    fn load(&self, preset: Option<&str>, set: &[String]) -> Result<Experiment, CliError> {
+    pub fn load(&self, preset: Option<&str>, set: &[String]) -> Result<Experiment, CliError> {
         let set = crl_cli::commands::preset_first(preset, set);
         Ok(match self {
             Source::File(p) => Experiment::load(p, &set)?,

@@ -7,7 +7,6 @@
 //! `crl.env.BattleOfTheExes` (a PettingZoo `ParallelEnv`) and `crl.env.SingleAgent` (a
 //! Gymnasium `Env`) are written in Python over the class [`Dyad`].
 
-use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use crl::Experiment;
@@ -62,31 +61,6 @@ fn compose_err(e: ComposeError) -> PyErr {
     }
 }
 
-/// The experiment from exactly one of a file, TOML text or JSON text.
-fn experiment(
-    config: Option<PathBuf>,
-    toml_text: Option<String>,
-    json: Option<String>,
-    set: &[String],
-) -> PyResult<Experiment> {
-    // Text handed in has no file: relative paths in it resolve against the working folder.
-    let named = Path::new("<dict>.toml");
-    match (config, toml_text, json) {
-        (Some(path), None, None) => Experiment::load(&path, set).map_err(crl_err),
-        (None, Some(text), None) => Experiment::from_str_at(&text, named, set).map_err(crl_err),
-        (None, None, Some(json)) => {
-            let doc: toml::Value = serde_json::from_str(&json)
-                .map_err(|e| crl_err(format!("{}: {e}", named.display())))?;
-            let text =
-                toml::to_string(&doc).map_err(|e| crl_err(format!("{}: {e}", named.display())))?;
-            Experiment::from_str_at(&text, named, set).map_err(crl_err)
-        }
-        _ => Err(PyValueError::new_err(
-            "give the experiment as exactly one of config, toml or json",
-        )),
-    }
-}
-
 fn action_of(i: Option<usize>) -> PyResult<Option<Action>> {
     match i {
         None => Ok(None),
@@ -133,12 +107,10 @@ impl Dyad {
 #[pymethods]
 impl Dyad {
     #[new]
-    #[pyo3(signature = (config=None, *, toml=None, json=None, set=Vec::new(), condition=None, learners=None, external=(true, true), rounds=None, trajectories=false))]
+    #[pyo3(signature = (config, *, set=Vec::new(), condition=None, learners=None, external=(true, true), rounds=None, trajectories=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        config: Option<PathBuf>,
-        toml: Option<String>,
-        json: Option<String>,
+        config: &Bound<'_, PyAny>,
         set: Vec<String>,
         condition: Option<String>,
         learners: Option<(String, String)>,
@@ -146,7 +118,10 @@ impl Dyad {
         rounds: Option<u32>,
         trajectories: bool,
     ) -> PyResult<Self> {
-        let exp = experiment(config, toml, json, &set)?;
+        // A path or a dict, loaded as `crl.run` loads it (crate::api::Source).
+        let exp = crate::api::Source::of(config)?
+            .load(None, &set)
+            .map_err(|e| crate::api::to_py(config.py(), &e))?;
         let mut cond = match &condition {
             None => exp
                 .conditions

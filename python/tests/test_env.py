@@ -225,3 +225,23 @@ def test_timeouts_are_replayed_as_the_experiment_configures():
     # A round counts as timed out only once its replays are used up, at the timeout's step.
     assert all(i["replays"] == 2 and i["steps"] == 400 for i in infos if i["timeout"])
     assert all(0 <= i["replays"] <= 2 and i["steps"] <= 400 for i in infos)
+
+
+def test_a_dict_config_loads_as_crl_run_loads_it():
+    """crl.env and crl.run read a dict through one converter (api::Source): the same dict
+    loads, and a bad value gives crl.run's very message."""
+    import tomllib
+
+    doc = tomllib.loads(PAPER.read_text())
+    # A dict's relative paths resolve against the working directory, a file's against its folder.
+    doc["humans"]["table"] = str(PAPER.parent / doc["humans"]["table"])
+    crl.check(doc)
+    env = crl.env.BattleOfTheExes(doc, condition="high-ballistic", rounds=2)
+    env.reset(seed=1)
+    env.step({"player_1": 0, "player_2": 1})
+    doc["body"] = {**doc.get("body", {}), "dt": -1.0}
+    with pytest.raises(crl.ConfigError) as run_err:
+        crl.check(doc)
+    with pytest.raises(crl.ConfigError) as env_err:
+        crl.env.BattleOfTheExes(doc, condition="high-ballistic")
+    assert str(env_err.value) == str(run_err.value)
