@@ -47,10 +47,11 @@ fn dependencies() -> BTreeMap<String, BTreeSet<String>> {
     map
 }
 
-const LAYERS: [&str; 6] = [
+const LAYERS: [&str; 7] = [
     "crl-body",
     "crl-reactive",
     "crl-adaptive",
+    "crl-contextual",
     "crl-inhibitor",
     "crl-game",
     "crl-metrics",
@@ -62,6 +63,7 @@ fn allowed_workspace_deps(name: &str) -> Option<&'static [&'static str]> {
         "crl-body" | "crl-adaptive" | "crl-game" | "crl-metrics" | "crl-sensitivity" => &[],
         "crl-reactive" => &["crl-body"],
         "crl-inhibitor" => &["crl-adaptive", "crl-reactive"],
+        "crl-contextual" => &["crl-adaptive"],
         "crl-sim" => &LAYERS,
         _ => return None,
     })

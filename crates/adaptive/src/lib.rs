@@ -4,13 +4,17 @@
 //! a [`Transition`], expose the policy and values; optionally see a [`RoundContext`]: the round's
 //! index and the partner's last action and payoff), the paper's [`ActorCritic`], and alternatives
 //! for comparison and ablation: [`QLearning`] (softmax or epsilon-greedy), [`UniformRandom`],
-//! [`Fixed`] partners, [`TurnTaker`] and [`NoLearner`] (the adaptive layer switched off).
+//! [`Fixed`] partners, [`TurnTaker`] and [`NoLearner`] (the adaptive layer switched off); and a
+//! social learner that models its partner, [`FictitiousPlay`] (module [`social`]).
 //!
 //! This crate knows nothing of bodies, sensors, behaviours or arenas: a learner sees only its own
 //! outcome state, its action and its payoff.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+
+pub mod social;
+pub use social::{FictitiousPlay, FictitiousPlayParams};
 
 /// The random number generator every stochastic part of the toolkit takes by injection.
 pub type SimRng = rand_pcg::Pcg64Mcg;

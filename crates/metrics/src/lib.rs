@@ -8,7 +8,8 @@
 //! of its values is), [`Code`] (the per-round letter), [`DyadStability`], [`MeanSe`], in
 //! [`score`] the scoring of recorded rounds ([`score::ConditionAccumulator`]), and in [`stats`]
 //! [`stats::kruskal_wallis`], [`stats::mann_whitney`], [`stats::cliffs_delta`] and
-//! [`stats::holm`].
+//! [`stats::holm`]; in [`conventions`] the convention detector ([`conventions::Detector`]: runs of
+//! at least `k` rounds of dominance or turn-taking).
 //!
 //! This crate knows nothing of the simulator: it takes recorded sequences and numbers, so the
 //! same code scores the model and the human data.
@@ -18,6 +19,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+pub mod conventions;
 pub mod score;
 pub mod stats;
 
