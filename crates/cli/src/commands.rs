@@ -304,6 +304,22 @@ pub fn check_learners(
             }
         })?;
     }
+    crl::compose::check_contextual(exp, registry).map_err(|source| {
+        let at = std::fs::read(config)
+            .ok()
+            .and_then(|text| {
+                String::from_utf8_lossy(&text)
+                    .lines()
+                    .position(|l| l.trim_start().starts_with("[contextual]"))
+            })
+            .map(|l| format!(":{}:1", l + 1))
+            .unwrap_or_default();
+        CliError::Contextual {
+            file: config.to_owned(),
+            at,
+            source: Box::new(source),
+        }
+    })?;
     Ok(())
 }
 

@@ -77,6 +77,16 @@ pub enum CliError {
         /// The registry's message.
         message: String,
     },
+    /// A `[contextual]` table no condition's model uses.
+    #[error("{}{at}: {source}", file.display())]
+    Contextual {
+        /// The experiment file.
+        file: std::path::PathBuf,
+        /// `:LINE:COLUMN` of the table's header, if found.
+        at: String,
+        /// What compose refused.
+        source: Box<crl::compose::ComposeError>,
+    },
     /// The run refused or failed.
     #[error(transparent)]
     Run(Box<crl::RunError>),

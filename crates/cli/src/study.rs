@@ -156,12 +156,36 @@ pub fn conventions(
         return slurm("conventions", "paper.toml", &a.common, env, &extra);
     }
     let o = options("conventions", &a.common, env, false);
-    let s = crl_studies::conventions(&env.experiments(&a.common), &o, &a.condition, &d, registry)?;
+    let experiments = env.experiments(&a.common);
+    let s = crl_studies::conventions(&experiments, &o, &a.condition, &d, registry)?;
     done(
         &s,
         &o.out,
         "conventions.svg, conventions.png, replay-*.html",
-    )
+    )?;
+    // The models beside the humans: experiments/contextual.toml, scored with the detector of
+    // experiments/conventions.toml, in the sibling folder OUT-models.
+    let detector = crl_studies::conventions::read_definition(&experiments.join("conventions.toml"))
+        .map_err(crl_studies::StudyError::from)?;
+    let name = o
+        .out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "conventions".into());
+    let models = o.out.with_file_name(format!("{name}-models"));
+    let r = crl_studies::conventions::convention_models(
+        &experiments,
+        &o,
+        &models,
+        &detector,
+        registry,
+    )?;
+    say(&format!(
+        "{}\n{}results in {} (report.md, summary.json, conventions.md, conventions.csv, conventions_summary.csv, conventions-measures.svg, conventions-models.svg, their PNGs)\n",
+        r.markdown,
+        r.summary.table(),
+        models.display()
+    ))
 }
 
 /// Write (and with --submit, submit) the SLURM scripts of a study: array tasks running

@@ -194,7 +194,7 @@ fn a_registered_model_is_named_by_the_file_and_is_its_parts() {
     assert_eq!(
         e.to_string(),
         format!(
-            "{n}:7:1: condition `c`: unknown model `crl-unbridged`; registered: adaptive-only, crl, reactive-only, td-learning"
+            "{n}:7:1: condition `c`: unknown model `crl-unbridged`; registered: adaptive-only, contextual-only, crl, crl-contextual, reactive-only, td-learning, td-learning-contextual"
         )
     );
     // An unknown part named by the condition is located at its own key.

@@ -12,7 +12,8 @@ use glam::DVec2;
 
 use crate::config::{ConditionSection, ContactKind, DriveKind, Experiment};
 use crate::registry::{
-    AgentSpec, ControllerContext, LearnerChoice, LearnerContext, Registry, RegistryError,
+    AgentSpec, ContextualContext, ControllerContext, LearnerChoice, LearnerContext, Registry,
+    RegistryError,
 };
 
 /// Why a condition's agents could not be built.
@@ -30,6 +31,16 @@ pub enum ComposeError {
     /// The model, or a part it names, is not registered.
     #[error(transparent)]
     Part(#[from] RegistryError),
+    /// A `[contextual]` table in a file none of whose conditions has the layer.
+    #[error(
+        "`contextual`: no condition's model has a contextual layer (the conditions run {models}); allowed only with a model that has one: {with_layer}"
+    )]
+    ContextualUnused {
+        /// The conditions' models, comma-separated.
+        models: String,
+        /// The registered models with a contextual layer, comma-separated.
+        with_layer: String,
+    },
 }
 
 /// The world of a condition of an experiment: arena, physics, sensors, time step and rules.
@@ -128,7 +139,7 @@ pub fn build_agents(
             },
             payoff_scale: exp.reactive.payoff_scale(&cond.payoff),
         };
-        let learner: Box<dyn Learner> = match spec.learner {
+        let mut learner: Box<dyn Learner> = match spec.learner {
             LearnerChoice::Off => Box::new(NoLearner),
             LearnerChoice::Configured => registry
                 .make(
@@ -142,6 +153,16 @@ pub fn build_agents(
                 )
                 .map_err(|source| ComposeError::Learner { player, source })?,
         };
+        if let Some(name) = &spec.contextual {
+            let cx = ContextualContext {
+                params: exp.contextual.unwrap_or_default(),
+                payoffs: cond.payoff,
+                player,
+            };
+            learner = registry
+                .make_contextual(name, &cx, learner)
+                .map_err(|source| ComposeError::Learner { player, source })?;
+        }
         Ok(Agent {
             learner,
             controller: registry.make_controller(&spec.controller, &cx)?,
@@ -150,6 +171,27 @@ pub fn build_agents(
         })
     };
     Ok([mk(0)?, mk(1)?])
+}
+
+/// Refuse a `[contextual]` table when no condition's model (with the parts the condition
+/// names) has a contextual layer: its keys would change nothing.
+pub fn check_contextual(exp: &Experiment, registry: &Registry) -> Result<(), ComposeError> {
+    if exp.contextual.is_none() {
+        return Ok(());
+    }
+    let mut models = Vec::new();
+    for c in &exp.conditions {
+        if resolve(c, registry)?.contextual.is_some() {
+            return Ok(());
+        }
+        if !models.contains(&c.model.as_str()) {
+            models.push(c.model.as_str());
+        }
+    }
+    Err(ComposeError::ContextualUnused {
+        models: models.join(", "),
+        with_layer: registry.contextual_model_names().join(", "),
+    })
 }
 
 #[cfg(test)]
@@ -196,6 +238,88 @@ mod tests {
     }
 
     #[test]
+    fn the_contextual_models_wrap_their_learner_in_the_layer() {
+        let reg = Registry::builtin();
+        for (model, braitenberg, learner, launch) in [
+            (
+                "crl-contextual",
+                true,
+                "contextual+actor-critic",
+                Launch::FromStart,
+            ),
+            (
+                "td-learning-contextual",
+                false,
+                "contextual+actor-critic",
+                Launch::AimAtChoice,
+            ),
+            (
+                "contextual-only",
+                true,
+                "contextual+none",
+                Launch::FromStart,
+            ),
+        ] {
+            for a in agents(model, &reg).unwrap() {
+                assert_eq!(
+                    matches!(a.controller, Controller::Braitenberg(_)),
+                    braitenberg,
+                    "{model}"
+                );
+                assert_eq!(a.learner.name(), learner, "{model}");
+                assert_eq!(a.launch, launch, "{model}");
+            }
+        }
+        assert_eq!(
+            reg.contextual_model_names(),
+            [
+                "contextual-only",
+                "crl-contextual",
+                "td-learning-contextual"
+            ]
+        );
+        // An unregistered layer is refused like any part.
+        let mut reg = Registry::builtin();
+        reg.register_model(
+            "mine",
+            AgentSpec::new(
+                "braitenberg",
+                LearnerChoice::Configured,
+                "paper",
+                "from-start",
+            )
+            .with_contextual("hippocampus"),
+        );
+        assert_eq!(
+            agents("mine", &reg).err().unwrap().to_string(),
+            "unknown contextual layer `hippocampus`; registered: dac"
+        );
+    }
+
+    #[test]
+    fn a_contextual_table_needs_a_model_with_the_layer() {
+        let reg = Registry::builtin();
+        let with = |model: &str| {
+            let text = format!(
+                "[contextual]\nltm_height = 3\n[[condition]]\nname = \"c\"\nmodel = \"{model}\"\npayoff = {{ high = 4, low = 1 }}\nrounds = 3\ndyads = 1\n"
+            );
+            Experiment::from_str_at(&text, std::path::Path::new("t.toml"), &[]).unwrap()
+        };
+        assert!(check_contextual(&with("crl-contextual"), &reg).is_ok());
+        assert_eq!(
+            check_contextual(&with("crl"), &reg)
+                .unwrap_err()
+                .to_string(),
+            "`contextual`: no condition's model has a contextual layer (the conditions run crl); allowed only with a model that has one: contextual-only, crl-contextual, td-learning-contextual"
+        );
+        // Without the table nothing is asked.
+        assert!(check_contextual(&experiment("crl"), &reg).is_ok());
+        // The table's values reach the layer: the memory holds at most 3 sequences.
+        let exp = with("contextual-only");
+        assert_eq!(exp.contextual.unwrap().ltm_height, 3);
+    }
+
+    #[test]
     fn a_model_is_a_value_in_the_registry() {
         // Re-registering `crl` without a bridge: the same model name, other parts.
         let mut reg = Registry::builtin();
@@ -206,6 +330,7 @@ mod tests {
                 learner: LearnerChoice::Configured,
                 bridge: "none".into(),
                 launch: "from-start".into(),
+                contextual: None,
             },
         );
         for a in agents("crl", &reg).unwrap() {
@@ -221,6 +346,7 @@ mod tests {
                 learner: LearnerChoice::Configured,
                 bridge: "paper".into(),
                 launch: "from-start".into(),
+                contextual: None,
             },
         );
         let e = agents("crl", &reg).err().unwrap();
@@ -264,7 +390,7 @@ mod tests {
         cond.model = crate::config::Model::new("mine");
         assert_eq!(
             resolve(cond, &reg).unwrap_err().to_string(),
-            "unknown model `mine`; registered: adaptive-only, crl, reactive-only, td-learning"
+            "unknown model `mine`; registered: adaptive-only, contextual-only, crl, crl-contextual, reactive-only, td-learning, td-learning-contextual"
         );
     }
 }

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crl_adaptive::ActorCriticParams;
+use crl_contextual::ContextualParams;
 use crl_game::{Mode, Payoffs, Rule, TimeoutPolicy};
 use crl_reactive::{
     BehaviourParams, BraitenbergParams, Combine, Preset, Response, Tap, Transfer, Wiring,
@@ -610,6 +611,12 @@ impl Model {
     pub const REACTIVE_ONLY: &'static str = "reactive-only";
     /// The ablation with the reactive layer off, in the dynamic arena.
     pub const ADAPTIVE_ONLY: &'static str = "adaptive-only";
+    /// CRL with the contextual layer over its adaptive layer, dynamic (beyond the paper).
+    pub const CRL_CONTEXTUAL: &'static str = "crl-contextual";
+    /// TD-learning with the contextual layer, ballistic (beyond the paper).
+    pub const TD_LEARNING_CONTEXTUAL: &'static str = "td-learning-contextual";
+    /// The contextual layer over the reactive layer, the adaptive layer off, dynamic.
+    pub const CONTEXTUAL_ONLY: &'static str = "contextual-only";
 
     /// The model registered under `name`.
     pub fn new(name: impl Into<String>) -> Self {
@@ -620,8 +627,12 @@ impl Model {
     /// dynamic).
     pub fn builtin_mode(&self) -> Option<Mode> {
         match self.0.as_str() {
-            Self::TD_LEARNING => Some(Mode::Ballistic),
-            Self::CRL | Self::REACTIVE_ONLY | Self::ADAPTIVE_ONLY => Some(Mode::Dynamic),
+            Self::TD_LEARNING | Self::TD_LEARNING_CONTEXTUAL => Some(Mode::Ballistic),
+            Self::CRL
+            | Self::REACTIVE_ONLY
+            | Self::ADAPTIVE_ONLY
+            | Self::CRL_CONTEXTUAL
+            | Self::CONTEXTUAL_ONLY => Some(Mode::Dynamic),
             _ => None,
         }
     }
@@ -737,6 +748,11 @@ pub struct Experiment {
     /// The human benchmark, if the experiment compares with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub humans: Option<HumansSection>,
+    /// `[contextual]`: the contextual layer's parameters (docs/model.md, "The contextual
+    /// layer"), for the models that have the layer; absent, they take their defaults. Left out
+    /// of the resolved file when absent, so the files without it resolve as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contextual: Option<ContextualParams>,
     /// The conditions, in output order.
     #[serde(rename = "condition", default)]
     pub conditions: Vec<ConditionSection>,
@@ -841,6 +857,10 @@ impl Experiment {
             exp.experiment.seed = 0;
             let mut filled = exp.clone();
             filled.reactive.fill();
+            // Every contextual key can be set, with or without a `[contextual]` table.
+            filled
+                .contextual
+                .get_or_insert_with(ContextualParams::default);
             let filled = schema_of(to_doc(&filled)?);
             let mut doc = to_doc(&exp)?;
             for o in &overrides {
@@ -952,6 +972,9 @@ impl Experiment {
         ] {
             v.non_negative(&format!("reactive.{name}.c"), b.c);
             v.finite(&format!("reactive.{name}.k"), b.k);
+        }
+        if let Some(Err(e)) = self.contextual.map(|c| c.check()) {
+            v.fail(&format!("contextual.{}", e.key), e.value, e.allowed);
         }
         let ac = &self.adaptive.actor_critic;
         v.range("adaptive.actor-critic.gamma", ac.gamma, 0.0, 1.0);
@@ -1276,6 +1299,9 @@ pub mod bounds {
     pub const MAX_PAYOFF: f64 = 1.0e6;
     /// Worker threads of a run.
     pub const MAX_THREADS: usize = 1024;
+    /// The contextual layer's memory sizes and trigger reset (`contextual.ltm_height`,
+    /// `contextual.sequence_width`, `contextual.trigger_reset`).
+    pub use crl_contextual::{MAX_LTM_HEIGHT, MAX_SEQUENCE_WIDTH, MAX_TRIGGER_RESET};
 }
 
 struct Validator<'a> {
@@ -1762,6 +1788,9 @@ fn with_preset(
         };
         let mut filled: Experiment = doc.clone().try_into().map_err(to_err)?;
         filled.reactive.fill();
+        filled
+            .contextual
+            .get_or_insert_with(ContextualParams::default);
         let schema =
             schema_of(
                 toml::Value::try_from(&filled).map_err(|err| ConfigError::Parse {
@@ -2608,13 +2637,18 @@ dyads = 50
         let mut n = 0;
         for f in std::fs::read_dir(&dir).unwrap() {
             let p = f.unwrap().path();
-            // A study's design file (`[study]`, e.g. sensitivity.toml) or a calibration's
-            // patterns (`[[pattern]]`, patterns.toml) is not an experiment.
+            // A study's design file (`[study]`, e.g. sensitivity.toml), a calibration's
+            // patterns (`[[pattern]]`, patterns.toml) or the convention detector's definition
+            // (`[conventions]`, conventions.toml) is not an experiment.
             let is_study = || {
                 std::fs::read_to_string(&p)
                     .ok()
                     .and_then(|t| t.parse::<toml::Table>().ok())
-                    .is_some_and(|t| t.contains_key("study") || t.contains_key("pattern"))
+                    .is_some_and(|t| {
+                        t.contains_key("study")
+                            || t.contains_key("pattern")
+                            || t.contains_key("conventions")
+                    })
             };
             if p.extension().is_some_and(|e| e == "toml") && !is_study() {
                 Experiment::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));

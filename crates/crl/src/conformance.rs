@@ -8,10 +8,16 @@
 //! 3. the same seed gives the same trajectory of choices and policies (and a fresh instance
 //!    behaves like the first one: no hidden global state);
 //! 4. no panic and no NaN for any payoff of the sweep range, 1 to 32, including ties.
+//!
+//! Each round the learner is handed its context, as the simulator hands it: the round's index and
+//! a made-up partner's action and payoff, so a learner that models its partner (the social
+//! learner, a contextual layer) is checked with what it reads.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crl_adaptive::{Action, ActorCriticParams, Learner, State, Transition};
+use crl_adaptive::{
+    Action, ActorCriticParams, Learner, PartnerMove, RoundContext, State, Transition,
+};
 use crl_game::Payoffs;
 use rand::{Rng, SeedableRng};
 
@@ -114,9 +120,17 @@ where
             let mut rng = SimRng::seed_from_u64(seed);
             let mut env = SimRng::seed_from_u64(seed ^ 0xABCD);
             let mut s = State::Tie;
+            let mut partner: Option<Action> = None;
             let mut trace = Vec::with_capacity(ROUNDS);
             for round in 0..ROUNDS {
-                let a = l.choose(s, &mut rng);
+                let cx = RoundContext {
+                    round: round as u32 + 1,
+                    partner: partner.map(|action| PartnerMove {
+                        action,
+                        payoff: 0.0,
+                    }),
+                };
+                let a = l.choose_in(s, &cx, &mut rng);
                 // A made-up opponent: the outcome is drawn at random, independent of the action,
                 // so every state and payoff occurs.
                 let (payoff, next) = match env.random_range(0..3) {
@@ -124,12 +138,24 @@ where
                     1 => (1.0, State::Low),
                     _ => (0.0, State::Tie),
                 };
-                l.learn(&Transition {
-                    prev: s,
-                    action: a,
-                    payoff,
-                    next,
-                });
+                // The made-up partner's action, as independent of the rest.
+                let theirs = Action::from_index(env.random_range(0..3));
+                l.learn_in(
+                    &Transition {
+                        prev: s,
+                        action: a,
+                        payoff,
+                        next,
+                    },
+                    &RoundContext {
+                        round: round as u32 + 1,
+                        partner: Some(PartnerMove {
+                            action: theirs,
+                            payoff: 0.0,
+                        }),
+                    },
+                );
+                partner = Some(theirs);
                 let pol = State::ALL.map(|st| l.policy(st));
                 for (st, p) in State::ALL.iter().zip(pol) {
                     let sum: f64 = p.iter().sum();
@@ -188,6 +214,25 @@ mod tests {
         let r = Registry::builtin();
         for name in r.names() {
             assert_eq!(check_registered(&r, name), Ok(()), "{name}");
+        }
+        assert!(r.names().contains(&"fictitious-play"));
+    }
+
+    #[test]
+    fn the_contextual_layer_over_every_builtin_learner_conforms() {
+        use crate::registry::ContextualContext;
+        let r = Registry::builtin();
+        for name in r.names() {
+            let made = check_learner(|cx| {
+                let inner = r.make(name, cx)?;
+                let ccx = ContextualContext {
+                    params: crl_contextual::ContextualParams::default(),
+                    payoffs: cx.payoffs,
+                    player: cx.player,
+                };
+                r.make_contextual("dac", &ccx, inner)
+            });
+            assert_eq!(made, Ok(()), "contextual over {name}");
         }
     }
 

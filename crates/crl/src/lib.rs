@@ -28,6 +28,7 @@ pub mod summary;
 // results and write figures beside them. The modules stay public for their finer items.
 pub use compose::{build_agents, world};
 pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
+pub use humans::{HumanDataError, read_table as read_human_table};
 pub use plan::{Job, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
 pub use replay::{ReplayError, write_replay};

@@ -12,9 +12,10 @@
 use std::collections::BTreeMap;
 
 use crl_adaptive::{
-    Action, ActorCritic, ActorCriticParams, Exploration, Fixed, Learner, QLearning,
-    QLearningParams, TurnTaker, UniformRandom,
+    Action, ActorCritic, ActorCriticParams, Exploration, FictitiousPlay, FictitiousPlayParams,
+    Fixed, Learner, QLearning, QLearningParams, TurnTaker, UniformRandom,
 };
+use crl_contextual::{Contextual, ContextualParams};
 use crl_game::Payoffs;
 use crl_inhibitor::{Inhibitor, PaperBridge};
 use crl_reactive::{Braitenberg, BraitenbergParams, Controller, ForwardOnly};
@@ -135,19 +136,50 @@ pub struct AgentSpec {
     pub bridge: String,
     /// How the body starts a round.
     pub launch: String,
+    /// The contextual layer over the learner, by its registered name (`None`: no contextual
+    /// layer, the paper's agents).
+    pub contextual: Option<String>,
 }
 
 impl AgentSpec {
-    /// The spec of the parts named, each by its registered name.
+    /// The spec of the parts named, each by its registered name, without a contextual layer.
     pub fn new(controller: &str, learner: LearnerChoice, bridge: &str, launch: &str) -> Self {
         Self {
             controller: controller.to_owned(),
             learner,
             bridge: bridge.to_owned(),
             launch: launch.to_owned(),
+            contextual: None,
+        }
+    }
+
+    /// The same spec with the contextual layer `name` over its learner.
+    pub fn with_contextual(self, name: &str) -> Self {
+        Self {
+            contextual: Some(name.to_owned()),
+            ..self
         }
     }
 }
+
+/// What a contextual-layer factory gets: the experiment's `[contextual]` parameters (their
+/// defaults when the file has none) and the agent.
+#[derive(Clone, Copy, Debug)]
+pub struct ContextualContext {
+    /// The `[contextual]` parameters, checked against their bounds.
+    pub params: ContextualParams,
+    /// The condition's payoffs.
+    pub payoffs: Payoffs,
+    /// 0 for player 1, 1 for player 2.
+    pub player: usize,
+}
+
+/// Wraps one agent's learner in a contextual layer.
+pub type ContextualFactory = Box<
+    dyn Fn(&ContextualContext, Box<dyn Learner>) -> Result<Box<dyn Learner>, LearnerError>
+        + Send
+        + Sync,
+>;
 
 /// What a controller factory gets: the experiment's reactive parameters for the condition.
 #[derive(Clone, Copy, Debug)]
@@ -195,6 +227,7 @@ pub struct Registry {
     controllers: BTreeMap<String, ControllerFactory>,
     bridges: BTreeMap<String, BridgeFactory>,
     launches: BTreeMap<String, Launch>,
+    contextuals: BTreeMap<String, ContextualFactory>,
     models: BTreeMap<String, AgentSpec>,
 }
 
@@ -283,6 +316,22 @@ impl Default for EpsilonParams {
     }
 }
 
+/// The social learner's parameters (docs/model.md, "The social learner"; both ours).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct SocialParams {
+    tau: f64,
+    prior: f64,
+}
+impl Default for SocialParams {
+    fn default() -> Self {
+        Self {
+            tau: 0.1,
+            prior: 1.0,
+        }
+    }
+}
+
 fn unit(key: &'static str, value: f64) -> Result<f64, LearnerError> {
     if (0.0..=1.0).contains(&value) {
         Ok(value)
@@ -307,6 +356,7 @@ impl Registry {
             controllers: BTreeMap::new(),
             bridges: BTreeMap::new(),
             launches: BTreeMap::new(),
+            contextuals: BTreeMap::new(),
             models: BTreeMap::new(),
         };
         r.register_controller("braitenberg", |cx| {
@@ -323,6 +373,10 @@ impl Registry {
         r.register_bridge("none", || Box::new(()));
         r.register_launch("from-start", Launch::FromStart);
         r.register_launch("aim-at-choice", Launch::AimAtChoice);
+        // DAC's contextual layer (crl-contextual) over the agent's learner.
+        r.register_contextual("dac", |cx, inner| {
+            Ok(Box::new(Contextual::new(cx.params, inner)))
+        });
         use LearnerChoice::{Configured, Off};
         let dynamic = AgentSpec::new("braitenberg", Configured, "paper", "from-start");
         let ballistic = AgentSpec::new("forward-only", Configured, "paper", "aim-at-choice");
@@ -333,11 +387,50 @@ impl Registry {
             "reactive-only",
             AgentSpec {
                 learner: Off,
-                ..dynamic
+                ..dynamic.clone()
             },
         );
-        r.register_model("adaptive-only", ballistic);
+        r.register_model("adaptive-only", ballistic.clone());
+        // Beyond the paper: the contextual layer over the adaptive layer, in either game, and
+        // over the reactive layer alone (the adaptive layer off).
+        r.register_model("crl-contextual", dynamic.clone().with_contextual("dac"));
+        r.register_model("td-learning-contextual", ballistic.with_contextual("dac"));
+        r.register_model(
+            "contextual-only",
+            AgentSpec {
+                learner: Off,
+                ..dynamic
+            }
+            .with_contextual("dac"),
+        );
         r
+    }
+
+    /// Register (or replace) a contextual layer under `name`: a factory wrapping an agent's
+    /// learner.
+    pub fn register_contextual<F>(&mut self, name: &str, factory: F)
+    where
+        F: Fn(&ContextualContext, Box<dyn Learner>) -> Result<Box<dyn Learner>, LearnerError>
+            + Send
+            + Sync
+            + 'static,
+    {
+        self.contextuals.insert(name.to_owned(), Box::new(factory));
+    }
+
+    /// Wrap `inner` in the contextual layer `name`.
+    pub fn make_contextual(
+        &self,
+        name: &str,
+        cx: &ContextualContext,
+        inner: Box<dyn Learner>,
+    ) -> Result<Box<dyn Learner>, RegistryError> {
+        part(&self.contextuals, "contextual layer", name)?(cx, inner).map_err(|source| {
+            RegistryError::Learner {
+                name: format!("contextual layer {name}"),
+                source,
+            }
+        })
     }
 
     /// Register (or replace) a reactive controller under `name`.
@@ -377,12 +470,24 @@ impl Registry {
         part(&self.controllers, "controller", &spec.controller)?;
         part(&self.bridges, "bridge", &spec.bridge)?;
         part(&self.launches, "launch rule", &spec.launch)?;
+        if let Some(c) = &spec.contextual {
+            part(&self.contextuals, "contextual layer", c)?;
+        }
         Ok(())
     }
 
     /// The registered model names, sorted.
     pub fn model_names(&self) -> Vec<&str> {
         self.models.keys().map(String::as_str).collect()
+    }
+
+    /// The registered models with a contextual layer, sorted.
+    pub fn contextual_model_names(&self) -> Vec<&str> {
+        self.models
+            .iter()
+            .filter(|(_, s)| s.contextual.is_some())
+            .map(|(n, _)| n.as_str())
+            .collect()
     }
 
     /// Build the controller `name`.
@@ -405,7 +510,8 @@ impl Registry {
     }
 
     /// The built-in learners: `actor-critic` (the paper's), `q-softmax`, `q-epsilon-greedy`,
-    /// `random`, `always-high`, `always-low`, `always-none`, `turn-taker`.
+    /// `random`, `always-high`, `always-low`, `always-none`, `turn-taker`, and the social
+    /// learner `fictitious-play`.
     pub fn builtin() -> Self {
         let mut r = Self::empty();
         r.register("actor-critic", |cx| {
@@ -441,6 +547,24 @@ impl Registry {
         r.register("always-low", |_| Ok(Box::new(Fixed::new(Action::GoLow))));
         r.register("always-none", |_| Ok(Box::new(Fixed::new(Action::None))));
         r.register("turn-taker", |_| Ok(Box::new(TurnTaker::default())));
+        r.register_with_params("fictitious-play", &["tau", "prior"], |cx| {
+            let p: SocialParams = cx.parse()?;
+            for (key, value) in [("tau", p.tau), ("prior", p.prior)] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(LearnerError::OutOfRange {
+                        key,
+                        value,
+                        expected: "a finite number > 0",
+                    });
+                }
+            }
+            Ok(Box::new(FictitiousPlay::new(FictitiousPlayParams {
+                tau: p.tau,
+                prior: p.prior,
+                high: cx.payoffs.high,
+                low: cx.payoffs.low,
+            })))
+        });
         r
     }
 

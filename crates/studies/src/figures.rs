@@ -1208,3 +1208,29 @@ mod tests {
         assert!((m[1].y - (m[0].y + 0.09)).abs() < 1e-9);
     }
 }
+
+/// A grid of bar panels with SE error bars and no significance marks: `panels[row][column]` is
+/// a panel's caption, its y range and its bars (the conventions study's measures figure).
+pub fn panel_grid(
+    panels: &[Vec<(String, f64, Vec<Bar>)>],
+    title: &str,
+    path: &Path,
+) -> Result<(), FigureError> {
+    let rows = panels.len().max(1);
+    let cols = panels.iter().map(Vec::len).max().unwrap_or(1).max(1);
+    let root =
+        SVGBackend::new(path, (330 * cols as u32, 40 + 260 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).fig(path)?;
+    let (head, body) = root.split_vertically(40);
+    head.draw(&Text::new(title.to_string(), (20, 8), ("sans-serif", 16)))
+        .fig(path)?;
+    let areas = body.split_evenly((rows, cols));
+    for (r, row) in panels.iter().enumerate() {
+        for (c, (caption, ymax, bars)) in row.iter().enumerate() {
+            bar_panel(&areas[r * cols + c], caption, "", *ymax, bars, &[]).fig(path)?;
+        }
+    }
+    root.present().fig(path)?;
+    write_png(path)?;
+    Ok(())
+}

@@ -18,6 +18,7 @@ use crl_metrics::{Code, DyadStability, MeanSe};
 
 pub mod bench;
 pub mod calibrate;
+pub mod conventions;
 pub mod figures;
 pub mod sensitivity;
 pub mod slurm;
@@ -70,6 +71,21 @@ pub enum StudyError {
         value: String,
         /// Why the experiment refused it.
         source: Box<StudyError>,
+    },
+    /// The human table.
+    #[error(transparent)]
+    Humans(#[from] crl::HumanDataError),
+    /// The convention detector's definition file.
+    #[error(transparent)]
+    Definition(#[from] conventions::DefinitionError),
+    /// A study's own output could not be written.
+    #[error("{path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: std::io::Error,
     },
     /// Anything else, with its message.
     #[error("{0}")]
