@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The replay page in a real headless Chromium: installs Debian's chromium and playwright-core
 # (from the npm registry, into target/) when missing, generates a page from a fresh run, and
-# drives it (crates/crl/tests/browser/replay_check.mjs).
+# drives it (crates/results/tests/browser/replay_check.mjs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v chromium >/dev/null 2>&1; then
@@ -21,5 +21,5 @@ trap 'rm -rf "$OUT"' EXIT
 cargo build --release --locked --quiet -p crl-cli --bin crl
 ./target/release/crl run experiments/paper.toml --out "$OUT/run" --dyads 3 --record high-dynamic:1 --quiet >/dev/null
 ./target/release/crl replay "$OUT/run" --condition high-dynamic --dyad 1 --out "$OUT/replay.html"
-cp crates/crl/tests/browser/replay_check.mjs "$NODE_DIR/"
+cp crates/results/tests/browser/replay_check.mjs "$NODE_DIR/"
 node "$NODE_DIR/replay_check.mjs" "$OUT/run" high-dynamic 1 "$OUT/replay.html"

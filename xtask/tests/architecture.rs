@@ -63,6 +63,32 @@ fn allowed_workspace_deps(name: &str) -> Option<&'static [&'static str]> {
         "crl-reactive" => &["crl-body"],
         "crl-inhibitor" => &["crl-adaptive", "crl-reactive"],
         "crl-sim" => &LAYERS,
+        "crl-config" => &[
+            "crl-body",
+            "crl-reactive",
+            "crl-adaptive",
+            "crl-inhibitor",
+            "crl-game",
+            "crl-sim",
+        ],
+        "crl-results" => &[
+            "crl-adaptive",
+            "crl-game",
+            "crl-metrics",
+            "crl-sim",
+            "crl-config",
+        ],
+        "crl" => &[
+            "crl-body",
+            "crl-reactive",
+            "crl-adaptive",
+            "crl-inhibitor",
+            "crl-game",
+            "crl-metrics",
+            "crl-sim",
+            "crl-config",
+            "crl-results",
+        ],
         _ => return None,
     })
 }
@@ -280,13 +306,11 @@ fn no_crate_has_an_import_cycle_among_its_modules() {
         "module import cycles:\n{}",
         cycles.join("\n")
     );
-    // The graph is read, not empty: the runner composes, the writer reads the schema.
-    let crl = module_graph(&root().join("crates/crl/src"));
-    assert!(crl["run"].contains("compose"), "{crl:?}");
-    assert!(
-        crl["results::writer"].contains("results::schema"),
-        "{crl:?}"
-    );
+    // The graph is read, not empty: composition reads the configuration, the writer the schema.
+    let config = module_graph(&root().join("crates/config/src"));
+    assert!(config["compose"].contains("config"), "{config:?}");
+    let results = module_graph(&root().join("crates/results/src"));
+    assert!(results["writer"].contains("schema"), "{results:?}");
 }
 
 #[test]
@@ -343,9 +367,48 @@ fn crl_module_paths(code: &str, crl_mods: &BTreeMap<String, PathBuf>) -> Vec<Str
     found
 }
 
+/// The modules reachable as `crl::m`: `crl`'s own and those it re-exports from `crl-config` and
+/// `crl-results` (`pub use crl_config::{config, ...};`, `pub use crl_results as results;`).
+fn crl_modules() -> BTreeMap<String, PathBuf> {
+    let mut mods = modules(&root().join("crates/crl/src"));
+    let lib = std::fs::read_to_string(root().join("crates/crl/src/lib.rs")).unwrap();
+    for (krate, dir) in [("crl_config", "config"), ("crl_results", "results")] {
+        let theirs = modules(&root().join("crates").join(dir).join("src"));
+        let src = root().join("crates").join(dir).join("src/lib.rs");
+        for stmt in lib.split(';') {
+            let stmt: String = stmt
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("//"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            let Some(rest) = stmt.trim().strip_prefix(&format!("pub use {krate}")) else {
+                continue;
+            };
+            if let Some(alias) = rest.trim().strip_prefix("as ") {
+                mods.insert(alias.trim().to_string(), src.clone());
+            } else if let Some(group) = rest.strip_prefix("::") {
+                for name in group.trim_matches(|c| c == '{' || c == '}').split(',') {
+                    let name = name.trim();
+                    if let Some(file) = theirs.get(name) {
+                        mods.insert(name.to_string(), file.clone());
+                    }
+                }
+            }
+        }
+    }
+    mods
+}
+
 #[test]
 fn crl_studies_uses_only_the_root_api_of_crl() {
-    let crl_mods = modules(&root().join("crates/crl/src"));
+    let crl_mods = crl_modules();
+    // The re-exported modules are seen: a study may not reach into them either.
+    for m in ["config", "results", "outdir", "summary", "run"] {
+        assert!(
+            crl_mods.contains_key(m),
+            "crl::{m} is a module: {crl_mods:?}"
+        );
+    }
     // The check reads paths: a module path is found, a root item and another crate are not.
     assert_eq!(
         crl_module_paths(

@@ -1,27 +1,23 @@
-//! The orchestrator of the CRL toolkit: it composes the layer crates into agents, owns the
-//! simulation loop, runs the conditions of a TOML experiment over seeded dyads in parallel, and
-//! writes the results (`rounds.csv`, `dyads.csv`, `policies.csv`, `summary.json`).
+//! The orchestrator of the CRL toolkit: it runs the conditions of a TOML experiment over seeded
+//! dyads in parallel and writes the results (`rounds.csv`, `dyads.csv`, `policies.csv`,
+//! `summary.json`). The loop itself is `crl-sim`'s.
 //!
-//! Key items: [`config::Experiment`] (the experiment file), [`registry::Registry`] (learners by
-//! name), [`compose`] (an experiment's condition as a `crl-sim` world and agents,
-//! [`compose::build_agents`]), [`simulate`] (in-memory runs), [`run::run_experiment`], and
-//! [`score`] (the bridge to the metrics crate, shared with the human data). The loop itself is
-//! `crl-sim`'s.
-//!
-//! This is the only crate that reads TOML, touches the file system or knows about threads.
+//! Three crates share the work: `crl-config` (the experiment file, the registry, composition
+//! and the plan of jobs), `crl-results` (the results directory and everything written to or
+//! read from it) and this one, the runner: [`run`] (parallel chunks, streamed CSV,
+//! checkpoints, [`run::run_experiment`], [`run::run_jobs`]) and [`simulate`] (in-memory runs).
+//! The root API below and the modules re-exported from the other two keep every path a study,
+//! the command line or a user's code names (`crl::Experiment`, `crl::config::...`,
+//! `crl::results::...`).
 
-pub mod compose;
-pub mod config;
-pub mod conformance;
-pub mod humans;
-pub mod outdir;
-pub mod plan;
-pub mod registry;
-pub mod replay;
-pub mod results;
 pub mod run;
 pub mod simulate;
-pub mod summary;
+
+// The configuration side (`crl-config`) and the results side (`crl-results`), under the module
+// paths they have always had here.
+pub use crl_config::{compose, config, conformance, plan, registry};
+pub use crl_results as results;
+pub use crl_results::{humans, outdir, replay, summary};
 
 // The root API: what the studies (`crl-studies`, which uses nothing else of this crate, as
 // `xtask/tests/architecture.rs` checks) and a user's own code need to run experiments, read their

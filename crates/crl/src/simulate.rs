@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use crate::compose::{ComposeError, build_agents, world};
 use crate::config::{ConditionSection, Experiment};
 use crate::registry::Registry;
-use crl_metrics::score::{ConditionAccumulator, MetricSummary, RoundOutcome, score_dyad};
+use crl_metrics::score::{ConditionAccumulator, MetricSummary, score_dyad};
+pub use crl_results::writer::{adaptive_counts, outcomes};
 
 /// Round records a batch of dyads holds in memory at most (a batch is cut to fit, down to one
 /// dyad): the records of a batch are kept until its rows are written.
@@ -20,28 +21,6 @@ pub const ROUNDS_PER_BATCH: u64 = 1 << 22;
 pub fn batch_dyads(batch: usize, rounds: u32) -> u32 {
     let fit = (ROUNDS_PER_BATCH / (rounds as u64).max(1)).max(1);
     (batch as u64).clamp(1, fit).min(u32::MAX as u64) as u32
-}
-
-/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
-pub fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
-    [0, 1].map(|p| {
-        d.rounds
-            .iter()
-            .filter(|r| r.actions[p].is_adaptive())
-            .count()
-    })
-}
-
-/// The model's per-round records as the metrics see them.
-pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
-    d.rounds
-        .iter()
-        .map(|r| RoundOutcome {
-            high_winner: r.high_winner,
-            top_taker: r.top_taker,
-            points: r.payoffs[0] + r.payoffs[1],
-        })
-        .collect()
 }
 
 /// The dyads `(index, seed)` side by side ([`simulate_dyads`]) in chunks spread over the current

@@ -8,14 +8,14 @@ use std::path::Path;
 use crl_game::TimeoutKind;
 use crl_metrics::{Code, DyadStability};
 
-use super::schema::{DyadRow, PolicyRow, RoundRow};
-use super::{
+use crate::schema::{DyadRow, PolicyRow, RoundRow};
+use crate::summary::{ConditionSummary, PayoffJson, Summary};
+use crate::{
     CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, Shard, absolute, bad, csv_err,
     now_unix, resolved_configs, rows, trajectory_names,
 };
-use crate::config::ConditionSection;
-use crate::plan::Job;
-use crate::summary::{ConditionSummary, PayoffJson, Summary};
+use crl_config::config::ConditionSection;
+use crl_config::plan::Job;
 use crl_metrics::score::ConditionAccumulator;
 
 /// Rebuild every job's accumulator from the tables of a directory (`rounds` and `dyads` are
@@ -169,7 +169,7 @@ pub fn finish(
     write_synced(&part(dir, "report.md"), summary.report().as_bytes())?;
     write_synced(&part(dir, "summary.json"), &summary_json(&summary)?)?;
     if format == Format::Parquet {
-        use super::format::csv_to_parquet;
+        use crate::format::csv_to_parquet;
         let [r, d, p] = Format::Parquet.tables().map(|t| part(dir, &t));
         let [rc, dc, pc] = CSV_FILES.map(|t| part(dir, t));
         csv_to_parquet::<RoundRow>(&rc, &r)?;
@@ -227,7 +227,7 @@ pub fn write_humans(
     let bytes = w.into_inner().map_err(|e| bad(&dyads, e.to_string()))?;
     // No dyad at all still gives the header.
     let bytes = if bytes.is_empty() {
-        super::schema::header::<DyadRow>()
+        crate::schema::header::<DyadRow>()
     } else {
         bytes
     };
@@ -253,7 +253,7 @@ impl ConditionSummary {
     /// The summary entry of a model condition.
     pub fn new(c: &ConditionSection, learners: &[String; 2], acc: &ConditionAccumulator) -> Self {
         // The built-in ablation without the adaptive layer plays no learner.
-        let learners = if c.model == crate::config::Model::REACTIVE_ONLY {
+        let learners = if c.model == crl_config::config::Model::REACTIVE_ONLY {
             vec!["none".to_string(), "none".to_string()]
         } else {
             learners.to_vec()
@@ -278,7 +278,7 @@ impl ConditionSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Experiment;
+    use crl_config::config::Experiment;
 
     fn csv_of<T: serde::Serialize>(rows: &[T]) -> Vec<u8> {
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -295,7 +295,7 @@ mod tests {
             &[],
         )
         .unwrap();
-        let jobs = crate::plan::jobs_of(&exp);
+        let jobs = crl_config::plan::jobs_of(&exp);
         let dir = std::env::temp_dir().join(format!("crl-results-kinds-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let (rounds, dyads) = (dir.join("rounds.csv"), dir.join("dyads.csv"));

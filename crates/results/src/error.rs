@@ -1,49 +1,7 @@
-//! A results directory as a unit: one schema per output file ([`schema`]), the writer of a
-//! run's CSV files ([`writer`]), trajectories ([`trajectory`]), the checkpoint for resuming
-//! ([`checkpoint`]), the manifest ([`manifest`]), shards ([`shard`]) and their [`merge`],
-//! the Parquet format of the tables ([`format`]),
-//! [`verify`], and the summary computed from the files themselves ([`summarize`]).
-//!
-//! One code path makes every `summary.json`: [`summarize()`] reads `rounds.csv` and
-//! `dyads.csv` back. A single run, a resumed run and a merge of shards therefore give the same
-//! bytes by construction, not by care.
-//!
-//! A directory is complete when it has `manifest.json`, which is written last; until then the
-//! CSV files carry a `.part` suffix and a `checkpoint.json` records how far they are valid.
-//!
-//! Arrows point one way: [`schema`] and [`files`] import nothing of this module; the others
-//! import them; nothing here imports `crate::run`.
+//! The errors of the results directory: a leaf, so every module can return them and none
+//! imports another for them.
 
 use std::path::{Path, PathBuf};
-
-pub mod checkpoint;
-pub(crate) mod digest;
-pub mod files;
-pub mod format;
-pub mod manifest;
-pub mod merge;
-pub mod schema;
-pub mod shard;
-pub mod summarize;
-pub mod trajectory;
-pub mod verify;
-pub mod writer;
-
-pub use checkpoint::Checkpoint;
-pub(crate) use files::hex;
-pub use files::{
-    CSV_FILES, HUMANS_FILES, KNOWN_OUTPUTS, OUTPUT_FILES, absolute, file_hash, now_unix,
-    trajectory_names, trajectory_path, write_all,
-};
-pub use format::{Format, PARQUET_FILES, TABLES, UnknownFormat, rows};
-pub use manifest::Manifest;
-pub use merge::{merge, merge_as};
-pub use shard::{Shard, ShardParseError};
-pub use summarize::{accumulate, finish, summarize, summarize_dir, write_humans};
-pub use trajectory::{Trajectory, TrajectoryError, read_trajectory};
-pub use verify::verify;
-
-pub use crate::plan::{config_hash, resolved_configs};
 
 /// What can go wrong reading or writing a results directory.
 #[derive(Debug, thiserror::Error)]
@@ -120,7 +78,7 @@ pub enum ResultsError {
     },
     /// The human table could not be read.
     #[error("human data: {0}")]
-    Humans(#[from] crate::humans::HumanDataError),
+    Humans(#[from] HumanDataError),
     /// A trajectory file could not be read.
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
@@ -145,4 +103,62 @@ pub(crate) fn bad(path: &Path, msg: impl Into<String>) -> ResultsError {
         path: path.to_owned(),
         message: msg.into(),
     }
+}
+
+/// What can go wrong reading human data.
+#[derive(Debug, thiserror::Error)]
+pub enum HumanDataError {
+    /// A file or folder could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A line does not follow the format.
+    #[error("{path}:{line}: {message}")]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// The folder holds none of the four condition folders.
+    #[error("{0}: no {{high,low}}_conflict_{{ballistic,dynamic}}/completed folders found")]
+    Empty(PathBuf),
+}
+
+/// What can go wrong reading a trajectory file.
+#[derive(Debug, thiserror::Error)]
+pub enum TrajectoryError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A row is not a trajectory row (the csv error names its line).
+    #[error("{path}: {source}")]
+    Row {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: csv::Error,
+    },
+    /// The file has no row, so no arena either.
+    #[error("{0}: no rows")]
+    Empty(PathBuf),
+    /// A row's arena is not the first row's.
+    #[error("{path}:{line}: the arena columns differ from the first row's")]
+    ArenaChanged {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: u64,
+    },
 }

@@ -5,41 +5,7 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
-use super::ResultsError;
-
-/// The CSV outputs of a run, in write order.
-pub const CSV_FILES: [&str; 3] = ["rounds.csv", "dyads.csv", "policies.csv"];
-
-/// Result files of a run, in the order they are written.
-pub const OUTPUT_FILES: [&str; 5] = [
-    "rounds.csv",
-    "dyads.csv",
-    "policies.csv",
-    "report.md",
-    "summary.json",
-];
-
-/// Every name a run's output may have in either format (the [`OUTPUT_FILES`] and the
-/// [`super::PARQUET_FILES`]): what a writer counts as its own in a directory.
-pub const KNOWN_OUTPUTS: [&str; 8] = [
-    "rounds.csv",
-    "dyads.csv",
-    "policies.csv",
-    "report.md",
-    "summary.json",
-    "rounds.parquet",
-    "dyads.parquet",
-    "policies.parquet",
-];
-
-/// The outputs of `crl humans`.
-pub const HUMANS_FILES: [&str; 3] = ["dyads.csv", "report.md", "summary.json"];
-
-/// Where the recorded trajectory of a dyad is written.
-pub fn trajectory_path(out: &Path, condition: &str, dyad: u32) -> PathBuf {
-    out.join(crate::outdir::TRAJECTORIES)
-        .join(format!("{condition}-dyad{dyad}.csv"))
-}
+use crate::ResultsError;
 
 /// Write a whole file through a temporary (`NAME.part`) and a rename, synced.
 pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -50,13 +16,13 @@ pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(tmp, path)
 }
 
-pub(crate) use super::digest::hex;
+pub(crate) use crl_config::digest::hex;
 
 /// SHA-256 of a file, hex.
 pub fn file_hash(path: &Path) -> Result<String, ResultsError> {
-    let mut f = std::fs::File::open(path).map_err(super::io(path))?;
+    let mut f = std::fs::File::open(path).map_err(crate::io(path))?;
     let mut h = Sha256::new();
-    std::io::copy(&mut f, &mut h).map_err(super::io(path))?;
+    std::io::copy(&mut f, &mut h).map_err(crate::io(path))?;
     Ok(hex(&h.finalize()))
 }
 
@@ -75,16 +41,16 @@ pub fn now_unix() -> u64 {
 
 /// The recorded trajectories of `dir`, as manifest names (`trajectories/NAME`), sorted.
 pub fn trajectory_names(dir: &Path) -> Result<Vec<String>, ResultsError> {
-    let t = dir.join(crate::outdir::TRAJECTORIES);
+    let t = dir.join(crate::layout::TRAJECTORIES);
     let mut names = Vec::new();
     if t.is_dir() {
-        for e in std::fs::read_dir(&t).map_err(super::io(&t))? {
-            let e = e.map_err(super::io(&t))?;
+        for e in std::fs::read_dir(&t).map_err(crate::io(&t))? {
+            let e = e.map_err(crate::io(&t))?;
             let f = e.file_name().to_string_lossy().into_owned();
             // A copy still under its temporary name (a merge not yet committed) counts as its
             // final name.
             let f = f.strip_suffix(".part").unwrap_or(&f);
-            names.push(format!("{}/{f}", crate::outdir::TRAJECTORIES));
+            names.push(format!("{}/{f}", crate::layout::TRAJECTORIES));
         }
     }
     names.sort();

@@ -14,7 +14,7 @@ use crl_metrics::stats::{
 use crl_metrics::{MeanSe, Metric, Sample, SampleUnit};
 use serde::{Serialize, Serializer};
 
-use crate::config::{ConditionSection, Model};
+use crl_config::config::{ConditionSection, Model};
 use crl_metrics::score::ConditionAccumulator;
 
 /// Whose play a condition summarises: one of the model's configurations, or the humans.

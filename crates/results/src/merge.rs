@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use super::schema::{DyadRow, PolicyRow, RoundRow, header};
-use super::{
+use crate::schema::{DyadRow, PolicyRow, RoundRow, header};
+use crate::summary::Summary;
+use crate::{
     Format, Manifest, ResultsError, Shard, TABLES, bad, csv_err, finish, io, now_unix, verify,
 };
-use crate::plan::Job;
-use crate::summary::Summary;
+use crl_config::plan::Job;
 
 /// A row of one condition.
 trait OfCondition: Serialize + DeserializeOwned + Default {
@@ -45,7 +45,7 @@ fn merge_file<T: OfCondition + 'static>(
     stem: &str,
     jobs: &[Job],
 ) -> Result<(), ResultsError> {
-    let target = crate::outdir::part(out, &Format::Csv.file(stem));
+    let target = crate::layout::part(out, &Format::Csv.file(stem));
     let want = header::<T>();
     let mut per_shard: Vec<BTreeMap<String, Vec<T>>> = Vec::new();
     for (dir, format) in shards {
@@ -60,7 +60,7 @@ fn merge_file<T: OfCondition + 'static>(
             }
         }
         let mut rows: BTreeMap<String, Vec<T>> = BTreeMap::new();
-        for row in super::rows::<T>(&p)? {
+        for row in crate::rows::<T>(&p)? {
             let row = row?;
             rows.entry(row.condition().to_string())
                 .or_default()
@@ -195,7 +195,7 @@ pub fn merge_as(
     for (dir, m) in &manifests {
         for t in m.files.keys().filter(|k| k.starts_with("trajectories/")) {
             // Under a temporary name until the commit renames it.
-            let to = crate::outdir::part(out, t);
+            let to = crate::layout::part(out, t);
             let parent = to.parent().unwrap_or(out);
             std::fs::create_dir_all(parent).map_err(io(parent))?;
             std::fs::copy(dir.join(t), &to).map_err(io(&to))?;

@@ -13,36 +13,11 @@ use std::path::{Path, PathBuf};
 use crl_game::Location;
 use crl_metrics::Code;
 
-use crate::results::schema::DyadRow;
+use crate::schema::DyadRow;
 use crl_metrics::score::{ConditionAccumulator, RoundOutcome, score_dyad};
 
-/// What can go wrong reading human data.
-#[derive(Debug, thiserror::Error)]
-pub enum HumanDataError {
-    /// A file or folder could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        /// The path.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A line does not follow the format.
-    #[error("{path}:{line}: {message}")]
-    Malformed {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// What is wrong and what is allowed.
-        message: String,
-    },
-    /// The folder holds none of the four condition folders.
-    #[error("{0}: no {{high,low}}_conflict_{{ballistic,dynamic}}/completed folders found")]
-    Empty(PathBuf),
-}
-
-pub use crate::config::HumanCondition;
+pub use crate::error::HumanDataError;
+pub use crl_config::config::HumanCondition;
 
 /// One human round.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,7 +60,7 @@ pub fn parse_dyad(path: &Path, text: &str, high: f64) -> Result<Vec<HumanRound>,
     let bad = |line: usize, message: String| HumanDataError::Malformed {
         path: path.to_owned(),
         line,
-        message: crate::config::clip_to(&message, 400),
+        message: crl_config::config::clip_to(&message, 400),
     };
     let mut rounds = Vec::new();
     let mut cur: Option<Acc> = None;
@@ -266,7 +241,7 @@ fn read_text(path: &Path) -> Result<String, HumanDataError> {
         path: path.to_owned(),
         source,
     })?;
-    crate::config::utf8_text(bytes).map_err(|e| HumanDataError::Malformed {
+    crl_config::config::utf8_text(bytes).map_err(|e| HumanDataError::Malformed {
         path: path.to_owned(),
         line: e.line,
         message: format!("column {}: not UTF-8 (byte 0x{:02x})", e.column, e.byte),
@@ -278,7 +253,7 @@ pub fn parse_table(path: &Path, text: &str) -> Result<HumanData, HumanDataError>
     let bad = |line: usize, message: String| HumanDataError::Malformed {
         path: path.to_owned(),
         line,
-        message: crate::config::clip_to(&message, 400),
+        message: crl_config::config::clip_to(&message, 400),
     };
     let mut lines = text.lines();
     if lines.next() != Some(TABLE_HEADER) {

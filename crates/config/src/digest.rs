@@ -2,6 +2,6 @@
 //! configuration hash of a plan) uses, so none of them imports another for it.
 
 /// Bytes as lowercase hex.
-pub(crate) fn hex(bytes: &[u8]) -> String {
+pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

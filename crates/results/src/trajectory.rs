@@ -2,44 +2,14 @@
 //! a plain CSV of [`TrajectoryRow`]s, one per step, that any CSV reader takes as it is. The
 //! arena the dyad was recorded in is repeated on every row, so the file draws on its own.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use super::schema::TrajectoryRow;
-use super::{ResultsError, io};
+use crate::schema::TrajectoryRow;
+use crate::{ResultsError, io};
 use crl_sim::agent::TrajectoryRecorder;
 use crl_sim::world::World;
 
-/// What can go wrong reading a trajectory file.
-#[derive(Debug, thiserror::Error)]
-pub enum TrajectoryError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A row is not a trajectory row (the csv error names its line).
-    #[error("{path}: {source}")]
-    Row {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: csv::Error,
-    },
-    /// The file has no row, so no arena either.
-    #[error("{0}: no rows")]
-    Empty(PathBuf),
-    /// A row's arena is not the first row's.
-    #[error("{path}:{line}: the arena columns differ from the first row's")]
-    ArenaChanged {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: u64,
-    },
-}
+pub use crate::error::TrajectoryError;
 
 /// A recorded trajectory file read back: the arena it was recorded in and every row.
 #[derive(Clone, Debug, PartialEq)]
@@ -125,7 +95,7 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, TrajectoryError> {
 }
 
 /// Write the trajectory of dyad `dyad` of `condition` recorded in `world` into the results
-/// directory `out` ([`super::trajectory_path`]).
+/// directory `out` ([`crate::trajectory_path`]).
 pub fn write_trajectory(
     out: &Path,
     condition: &str,
@@ -133,7 +103,7 @@ pub fn write_trajectory(
     world: &World,
     rec: &TrajectoryRecorder,
 ) -> Result<(), ResultsError> {
-    let path = super::trajectory_path(out, condition, dyad);
+    let path = crate::trajectory_path(out, condition, dyad);
     let dir = path.parent().expect("has a parent");
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let a = &world.arena;
@@ -159,17 +129,18 @@ pub fn write_trajectory(
             body_radius: world.contact_distance / 2.0,
             dt: world.dt,
         })
-        .map_err(super::csv_err(&path))?;
+        .map_err(crate::csv_err(&path))?;
     }
     let bytes = w
         .into_inner()
         .map_err(|e| io(&path)(std::io::Error::other(e.to_string())))?;
-    super::write_all(&path, &bytes).map_err(io(&path))
+    crate::write_all(&path, &bytes).map_err(io(&path))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn tmp(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("crl-traj-{}-{name}", std::process::id()));

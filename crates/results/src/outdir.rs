@@ -16,19 +16,10 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::results::{CSV_FILES, KNOWN_OUTPUTS, ResultsError};
+use crate::error::ResultsError;
+use crate::layout::{CSV_FILES, KNOWN_OUTPUTS};
 
-/// The lock file: an OS lock (`File::try_lock`) on it is held while a command writes. The lock
-/// dies with its process, so a file left by a killed run never blocks a later one.
-pub const LOCK: &str = ".crl.lock";
-/// The checkpoint of a running or interrupted run.
-pub const CHECKPOINT: &str = "checkpoint.json";
-/// The manifest of a complete directory, written last.
-pub const MANIFEST: &str = "manifest.json";
-/// The commit record of a finish: the manifest, before its outputs are renamed into place.
-pub const PENDING: &str = "manifest.json.part";
-/// Where recorded trajectories go.
-pub const TRAJECTORIES: &str = "trajectories";
+pub use crate::layout::{CHECKPOINT, LOCK, MANIFEST, PENDING, TRAJECTORIES, part};
 
 /// The state of a results directory.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -52,13 +43,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
     }
 }
 
-/// The temporary of an output name: `NAME.part`.
-pub fn part(dir: &Path, name: &str) -> PathBuf {
-    dir.join(format!("{name}.part"))
-}
-
 /// Names that only a crl writer leaves behind as temporaries: `NAME.part` of an output, of the
-/// checkpoint or of the manifest, and the temporaries of [`crate::results::write_all`].
+/// checkpoint or of the manifest, and the temporaries of [`crate::write_all`].
 fn is_our_temporary(name: &str) -> bool {
     if name == LOCK || name == PENDING || name == "manifest.json.tmp" {
         return true;
@@ -349,7 +335,7 @@ pub fn commit(dir: &Path, manifest: &[u8]) -> Result<(), ResultsError> {
 pub fn roll_forward(dir: &Path) -> Result<(), ResultsError> {
     let p = dir.join(PENDING);
     let text = std::fs::read_to_string(&p).map_err(io(&p))?;
-    let m: crate::results::Manifest =
+    let m: crate::manifest::Manifest =
         serde_json::from_str(&text).map_err(|e| ResultsError::Io {
             path: p.clone(),
             source: std::io::Error::other(format!("not a manifest: {e}")),

@@ -49,7 +49,7 @@ pub fn config_hash(configs: &[String]) -> String {
         h.update(c.as_bytes());
         h.update([0u8]);
     }
-    crate::results::digest::hex(&h.finalize())
+    crate::digest::hex(&h.finalize())
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 use std::io::{BufReader, Read};
 use std::path::Path;
 
-use super::schema::{DyadRow, PolicyRow, RoundRow};
-use super::{
+use crate::schema::{DyadRow, PolicyRow, RoundRow};
+use crate::{
     CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, bad, config_hash, file_hash, io, rows,
     trajectory_names,
 };
@@ -148,7 +148,7 @@ fn check_rows(dir: &Path, m: &Manifest, format: Format) -> Result<(), ResultsErr
             expected.push((j.cond.name.as_str(), d));
         }
     }
-    let headers = super::writer::csv_headers();
+    let headers = crate::writer::csv_headers();
     // A Parquet file's schema is checked as it is read.
     let csv_names = if format == Format::Csv {
         &CSV_FILES[..]

@@ -1,5 +1,5 @@
 //! The writer of a run's CSV files: `rounds.csv`, `dyads.csv` and `policies.csv` as `.part`
-//! files, streamed dyad by dyad in the [`super::schema`] types, hashed as they are written so
+//! files, streamed dyad by dyad in the [`crate::schema`] types, hashed as they are written so
 //! a checkpoint records the SHA-256 of each file's valid prefix without reading it back.
 
 use std::borrow::Cow;
@@ -11,10 +11,10 @@ use crl_adaptive::{Action, State};
 use crl_metrics::Code;
 use sha2::{Digest, Sha256};
 
-use super::schema::{DyadRow, PolicyRow, RoundRow, header, split_seed};
-use super::{CSV_FILES, Checkpoint, ResultsError, csv_err, hex, io};
-use crate::config::ConditionSection;
-use crl_metrics::score::score_dyad;
+use crate::schema::{DyadRow, PolicyRow, RoundRow, header, split_seed};
+use crate::{CSV_FILES, Checkpoint, ResultsError, csv_err, hex, io};
+use crl_config::config::ConditionSection;
+use crl_metrics::score::{RoundOutcome, score_dyad};
 use crl_sim::dyad::DyadRecord;
 
 /// The header line of each CSV file, exactly as the csv writer makes it from the row types.
@@ -31,8 +31,29 @@ pub fn empty_hashes() -> [String; 3] {
     std::array::from_fn(|_| hex(&Sha256::new().finalize()))
 }
 
-// The records' adaptive counts and outcomes, as the summary sees them, are the in-memory runs'.
-pub use crate::simulate::{adaptive_counts, outcomes};
+// The records' adaptive counts and outcomes, as the summary sees them; the in-memory runs
+// (`crl::simulate`) score with the same two functions.
+/// Rounds in which each player relied on the adaptive layer (go-high or go-low).
+pub fn adaptive_counts(d: &DyadRecord) -> [usize; 2] {
+    [0, 1].map(|p| {
+        d.rounds
+            .iter()
+            .filter(|r| r.actions[p].is_adaptive())
+            .count()
+    })
+}
+
+/// The model's per-round records as the metrics see them.
+pub fn outcomes(d: &DyadRecord) -> Vec<RoundOutcome> {
+    d.rounds
+        .iter()
+        .map(|r| RoundOutcome {
+            high_winner: r.high_winner,
+            top_taker: r.top_taker,
+            points: r.payoffs[0] + r.payoffs[1],
+        })
+        .collect()
+}
 
 /// A file that hashes every byte written to it.
 pub(crate) struct Hashing {
@@ -69,7 +90,7 @@ impl Writers {
     pub fn open(out: &Path, checkpoint: Option<&Checkpoint>) -> Result<Self, ResultsError> {
         let headers = csv_headers();
         let open = |i: usize| -> Result<CsvOut, ResultsError> {
-            let p = crate::outdir::part(out, CSV_FILES[i]);
+            let p = crate::layout::part(out, CSV_FILES[i]);
             let (h, valid) = match checkpoint {
                 Some(cp) => {
                     let mut f = std::fs::OpenOptions::new()
@@ -119,7 +140,7 @@ impl Writers {
     /// Flush all three files to the OS, sync them and record their lengths and hashes.
     pub fn flush(&mut self, out: &Path) -> Result<(), ResultsError> {
         for (i, wr) in self.files.iter_mut().enumerate() {
-            let p = crate::outdir::part(out, CSV_FILES[i]);
+            let p = crate::layout::part(out, CSV_FILES[i]);
             wr.flush().map_err(io(&p))?;
             let h = wr.get_ref().get_ref();
             h.f.sync_data().map_err(io(&p))?;
@@ -137,7 +158,7 @@ impl Writers {
         out: &Path,
     ) -> Result<(), ResultsError> {
         let [rounds, dyads, policies] = &mut self.files;
-        let path = |i: usize| crate::outdir::part(out, CSV_FILES[i]);
+        let path = |i: usize| crate::layout::part(out, CSV_FILES[i]);
         let name = Cow::Borrowed(cond.name.as_str());
         for r in &d.rounds {
             rounds

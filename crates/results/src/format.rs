@@ -6,7 +6,7 @@
 //! `NAME.parquet.part` ([`csv_to_parquet`]), which the commit renames with the other outputs
 //! and the manifest hashes; the CSV is not kept.
 //!
-//! The Parquet schema comes from the [`super::schema`] row type itself ([`columns_of`]): the
+//! The Parquet schema comes from the [`crate::schema`] row type itself ([`columns_of`]): the
 //! type's serde fields in order, each integer as INT32 (when every value of its Rust type fits,
 //! `u8`) or INT64 (`u32`, `usize`), each float as DOUBLE, each boolean as BOOLEAN, each text as
 //! UTF8; an `Option` column and every text column are OPTIONAL, and an empty CSV cell is a
@@ -29,7 +29,7 @@ use ::parquet::schema::types::{Type, TypePtr};
 use serde::de::{self, DeserializeOwned, IntoDeserializer, Visitor};
 use serde::{Deserialize, Serialize};
 
-use super::{ResultsError, bad, csv_err, io};
+use crate::{ResultsError, bad, csv_err, io};
 
 /// The format of a run's tables.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -508,8 +508,8 @@ fn check_schema<T: DeserializeOwned>(path: &Path, got: &Type) -> Result<(), Resu
 
 #[cfg(test)]
 mod tests {
-    use super::super::schema::{DyadRow, PolicyRow, RoundRow, TrajectoryRow, columns};
     use super::*;
+    use crate::schema::{DyadRow, PolicyRow, RoundRow, TrajectoryRow, columns};
 
     fn tmp(name: &str) -> std::path::PathBuf {
         let d = std::env::temp_dir().join(format!("crl-format-{}-{name}", std::process::id()));
@@ -658,7 +658,7 @@ mod tests {
     fn an_empty_table_and_row_groups_round_trip() {
         let d = tmp("groups");
         let csv_path = d.join("policies.csv");
-        std::fs::write(&csv_path, super::super::schema::header::<PolicyRow>()).unwrap();
+        std::fs::write(&csv_path, crate::schema::header::<PolicyRow>()).unwrap();
         let pq = d.join("policies.parquet");
         csv_to_parquet::<PolicyRow>(&csv_path, &pq).unwrap();
         assert_eq!(rows::<PolicyRow>(&pq).unwrap().count(), 0);

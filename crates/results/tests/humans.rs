@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crl::humans::{HumanCondition, import_dir, read_table, write_table};
+use crl_results::humans::{HumanCondition, import_dir, read_table, write_table};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -55,12 +55,12 @@ fn bad_bytes_and_huge_fields_are_located_and_not_echoed_whole() {
     let p = dir.join("t.csv");
     let mut bytes = format!(
         "{}\nhuman-high-dynamic,d1,1,top,A,A\n",
-        crl::humans::TABLE_HEADER
+        crl_results::humans::TABLE_HEADER
     )
     .into_bytes();
     bytes.extend_from_slice(b"human-high-dynamic,d1,2,\xfe,A,A\n");
     std::fs::write(&p, &bytes).unwrap();
-    let err = crl::humans::read_table(&p).unwrap_err().to_string();
+    let err = crl_results::humans::read_table(&p).unwrap_err().to_string();
     assert!(
         err.ends_with("t.csv:3: column 25: not UTF-8 (byte 0xfe)"),
         "{err}"
@@ -68,9 +68,11 @@ fn bad_bytes_and_huge_fields_are_located_and_not_echoed_whole() {
     let huge = "x".repeat(1_000_000);
     let text = format!(
         "{}\nhuman-high-dynamic,d1,1,{huge},A,A\n",
-        crl::humans::TABLE_HEADER
+        crl_results::humans::TABLE_HEADER
     );
-    let err = crl::humans::parse_table(&p, &text).unwrap_err().to_string();
+    let err = crl_results::humans::parse_table(&p, &text)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("t.csv:2:") && err.contains("more bytes"),
         "{err}"

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::schema::DyadRow;
-use super::{CSV_FILES, ResultsError, Shard, bad, hex, io, write_all};
-use crate::plan::Job;
+use crate::schema::DyadRow;
+use crate::{CSV_FILES, ResultsError, Shard, bad, hex, io, write_all};
+use crl_config::plan::Job;
 
 /// `checkpoint.json`: how far the `.part` files of an interrupted run are valid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,7 +101,7 @@ impl Checkpoint {
             }
         }
         for (name, &len) in CSV_FILES.iter().zip(&self.lengths) {
-            let f = crate::outdir::part(dir, name);
+            let f = crate::layout::part(dir, name);
             let have = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
             if len > have {
                 return Err(damaged(format!(
@@ -123,12 +123,12 @@ impl Checkpoint {
                 .unwrap_or(0);
         // Streamed: the files can be large.
         let prefix = |i: usize| -> Result<BufReader<std::io::Take<std::fs::File>>, ResultsError> {
-            let p = crate::outdir::part(dir, CSV_FILES[i]);
+            let p = crate::layout::part(dir, CSV_FILES[i]);
             let f = std::fs::File::open(&p).map_err(io(&p))?;
             Ok(BufReader::new(f.take(self.lengths[i])))
         };
         let lines = |i: usize| -> Result<u64, ResultsError> {
-            let p = crate::outdir::part(dir, CSV_FILES[i]);
+            let p = crate::layout::part(dir, CSV_FILES[i]);
             let mut r = prefix(i)?;
             let mut n = 0u64;
             loop {

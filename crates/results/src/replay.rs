@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::results::schema::RoundRow;
-use crate::results::{ResultsError, TrajectoryError, read_trajectory, trajectory_path};
+use crate::schema::RoundRow;
+use crate::{ResultsError, TrajectoryError, read_trajectory, trajectory_path};
 
 /// The page template; `__TITLE__` and `__DATA__` are filled in.
 const TEMPLATE: &str = include_str!("replay.html");
@@ -163,10 +163,10 @@ pub fn write_replay(
     }
     // The trajectory must be the one this directory's manifest lists: a file left by another
     // run (or an edited one) is refused rather than mixed with these rounds.
-    let m = crate::results::Manifest::read(results)?;
+    let m = crate::Manifest::read(results)?;
     let key = format!(
         "{}/{}",
-        crate::outdir::TRAJECTORIES,
+        crate::layout::TRAJECTORIES,
         traj.file_name().unwrap_or_default().to_string_lossy()
     );
     let Some(want) = m.files.get(&key) else {
@@ -177,7 +177,7 @@ pub fn write_replay(
             dyad,
         });
     };
-    let got = crate::results::file_hash(&traj)?;
+    let got = crate::file_hash(&traj)?;
     if &got != want {
         return Err(ReplayError::HashMismatch(traj));
     }
@@ -191,10 +191,10 @@ pub fn write_replay(
     };
     let dt = t.dt;
     // The rounds table in the format the manifest lists (CSV or Parquet).
-    let format = crate::results::Format::of_listed(m.files.keys());
+    let format = crate::Format::of_listed(m.files.keys());
     let rounds_csv = results.join(format.file("rounds"));
     let mut rounds: Vec<RoundOut> = Vec::new();
-    for row in crate::results::rows::<RoundRow>(&rounds_csv)? {
+    for row in crate::rows::<RoundRow>(&rounds_csv)? {
         let r = row?;
         if r.condition == condition && r.dyad == dyad {
             rounds.push(r.into());
@@ -262,7 +262,7 @@ pub fn write_replay(
     let page = TEMPLATE
         .replace("__TITLE__", &title)
         .replace("__DATA__", &json);
-    crate::results::write_all(out, page.as_bytes()).map_err(|source| ReplayError::Write {
+    crate::write_all(out, page.as_bytes()).map_err(|source| ReplayError::Write {
         path: out.to_owned(),
         source,
     })

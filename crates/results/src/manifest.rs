@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::{ResultsError, Shard, bad, config_hash, file_hash, hex, io, now_unix};
-use crate::config::Experiment;
-use crate::plan::Job;
+use crate::{ResultsError, Shard, bad, config_hash, file_hash, hex, io, now_unix};
+use crl_config::config::Experiment;
+use crl_config::plan::Job;
 
 /// `manifest.json`: what made a results directory, and the hash of every output.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -88,7 +88,7 @@ impl Manifest {
     ) -> Result<Self, ResultsError> {
         let mut files = BTreeMap::new();
         for name in outputs {
-            let p = crate::outdir::part(dir, name);
+            let p = crate::layout::part(dir, name);
             let p = if p.exists() { p } else { dir.join(name) };
             files.insert(name.clone(), file_hash(&p)?);
         }
@@ -122,7 +122,7 @@ impl Manifest {
     /// The manifest as the bytes of `manifest.json`.
     pub fn to_json(&self) -> Result<Vec<u8>, ResultsError> {
         let mut text = serde_json::to_string_pretty(self)
-            .map_err(|e| bad(Path::new(crate::outdir::MANIFEST), e.to_string()))?;
+            .map_err(|e| bad(Path::new(crate::layout::MANIFEST), e.to_string()))?;
         text.push('\n');
         Ok(text.into_bytes())
     }
@@ -131,7 +131,7 @@ impl Manifest {
     pub fn read(dir: &Path) -> Result<Self, ResultsError> {
         let p = Self::path(dir);
         if !p.exists() {
-            if dir.join(crate::outdir::PENDING).exists() {
+            if dir.join(crate::layout::PENDING).exists() {
                 return Err(bad(
                     dir,
                     "no manifest.json: its finish was interrupted after every output was written; any crl command writing into it (for example the same `crl run` with --resume) completes it",

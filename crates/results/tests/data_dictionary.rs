@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use crl::results::schema::{self, DyadRow};
+use crl_results::schema::{self, DyadRow};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -70,7 +70,7 @@ fn the_human_files_are_documented() {
         .find(|(f, _)| *f == "dyads.csv")
         .unwrap();
     assert_eq!(dyads, schema::columns::<DyadRow>());
-    let table: Vec<String> = crl::humans::TABLE_HEADER
+    let table: Vec<String> = crl_results::humans::TABLE_HEADER
         .split(',')
         .map(String::from)
         .collect();
@@ -80,12 +80,12 @@ fn the_human_files_are_documented() {
 #[test]
 fn every_key_of_summary_json_is_documented() {
     // A real summary: the committed human table's, with its conditions and tests.
-    let data = crl::humans::read_table(
+    let data = crl_results::humans::read_table(
         &root().join("experiments/human/hawkins-goldstone-2016-rounds.csv"),
     )
     .unwrap();
-    let (sums, accs) = crl::humans::summarise(&data);
-    let mut s = crl::summary::Summary::new("humans", 0, Vec::new());
+    let (sums, accs) = crl_results::humans::summarise(&data);
+    let mut s = crl_results::summary::Summary::new("humans", 0, Vec::new());
     s.add_human_tests(&[], &[], &sums, &accs);
     s.conditions = sums;
     let v = serde_json::to_value(&s).unwrap();
