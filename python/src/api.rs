@@ -132,14 +132,20 @@ fn kind_of_study(e: &crl_studies::StudyError) -> Kind {
     match e {
         S::Config(_) | S::Metric { .. } | S::Factor { .. } => Kind::Config,
         S::Run(r) => kind_of_run(r),
-        S::Results(_) | S::Trajectory(_) | S::Replay(_) => Kind::Results,
+        S::Results(_) | S::Trajectory(_) | S::Replay(_) | S::Humans(_) | S::Write { .. } => {
+            Kind::Results
+        }
+        S::Definition(_) => Kind::Config,
         _ => Kind::Crl,
     }
 }
 
 fn kind_of(e: &CliError) -> Kind {
     match e {
-        CliError::Config(_) | CliError::CommandLine(_) | CliError::Flag(_) => Kind::Config,
+        CliError::Config(_)
+        | CliError::CommandLine(_)
+        | CliError::Flag(_)
+        | CliError::Contextual { .. } => Kind::Config,
         CliError::Check { source, .. } => match kind_of_run(source) {
             Kind::Results | Kind::Crl => Kind::Config,
             k => k,

@@ -57,7 +57,7 @@ fn crl_err(e: impl std::fmt::Display) -> PyErr {
 fn compose_err(e: ComposeError) -> PyErr {
     match e {
         ComposeError::Learner { .. } => crate::api::learner_error(e.to_string()),
-        ComposeError::Part(_) => crl_err(e),
+        ComposeError::Part(_) | ComposeError::ContextualUnused { .. } => crl_err(e),
     }
 }
 

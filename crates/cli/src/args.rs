@@ -40,7 +40,9 @@ pub enum Command {
     Ablate(StudyArgs),
     /// The payoff sweep 1-1 .. 32-1 (experiments/sweep.toml), or a parameter grid with --set K=V1,V2.
     Sweep(StudyArgs),
-    /// Conventions of chosen dyads: outcome per round and surprisal (experiments/paper.toml).
+    /// Conventions of chosen dyads: outcome per round and surprisal (experiments/paper.toml);
+    /// then the conventions of CRL, CRL + contextual layer and the social learner beside the
+    /// humans (experiments/contextual.toml, scored with experiments/conventions.toml).
     Conventions(ConventionsArgs),
     /// Global sensitivity analysis: Morris or Sobol indices of every output over a design space
     /// (experiments/sensitivity.toml), or --function ishigami|gfunction to check the estimators.

@@ -72,7 +72,11 @@ fn bad_contextual_values_are_refused_by_check_and_run_naming_key_and_bounds() {
 #[test]
 fn check_print_shows_the_contextual_keys_and_set_reaches_them() {
     let o = crl()
-        .args(["check", experiment("contextual").to_str().unwrap(), "--print"])
+        .args([
+            "check",
+            experiment("contextual").to_str().unwrap(),
+            "--print",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));

@@ -275,7 +275,9 @@ pub fn convention_models(
     let summary = crl::run_experiment(&exp, registry, &opts.run_options(out))?;
     let mut dyads = Vec::new();
     let mut by_condition: BTreeMap<String, Vec<DyadConventions>> = BTreeMap::new();
-    let mut best: BTreeMap<String, (u32, String, u32, Vec<Code>, Vec<Code>)> = BTreeMap::new();
+    // Per source: rounds inside, condition, dyad, outcomes, directions.
+    type Best = (u32, String, u32, Vec<Code>, Vec<Code>);
+    let mut best: BTreeMap<String, Best> = BTreeMap::new();
     for ((cond, d), (o, dir)) in model_sequences(out)? {
         let c = detector.detect(&o, &dir);
         let source = source_of(&cond).to_owned();

@@ -281,3 +281,55 @@ fn every_study_loads_its_file_under_the_preset() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn conventions_of_the_models_beside_the_humans() {
+    let o = opts("convention-models");
+    let detector =
+        crl_studies::conventions::read_definition(&experiments().join("conventions.toml")).unwrap();
+    let r = crl_studies::conventions::convention_models(
+        &experiments(),
+        &o,
+        &o.out,
+        &detector,
+        &Registry::builtin(),
+    )
+    .unwrap();
+    // Twelve model conditions of 3 dyads, then every human dyad of the four human conditions.
+    let model: Vec<_> = r.dyads.iter().filter(|d| d.source != "human").collect();
+    assert_eq!(model.len(), 36);
+    let humans = r.dyads.len() - model.len();
+    assert_eq!(humans, 69 + 56 + 46 + 52, "the human dyads scored");
+    assert_eq!(r.conditions.len(), 16);
+    for d in &r.dyads {
+        assert!(d.rounds_inside <= d.rounds, "{d:?}");
+        assert_eq!(d.kind.is_empty(), d.onset.is_none(), "{d:?}");
+    }
+    // Each model condition is compared with its human condition.
+    let c = r
+        .conditions
+        .iter()
+        .find(|c| c.condition == "high-dynamic-contextual")
+        .unwrap();
+    assert_eq!(
+        (c.source.as_str(), c.human.as_str()),
+        ("contextual", "human-high-dynamic")
+    );
+    assert_eq!(c.dyads, 3);
+    for f in [
+        "conventions.csv",
+        "conventions_summary.csv",
+        "conventions.md",
+    ] {
+        assert!(o.out.join(f).exists(), "{f}");
+    }
+    assert!(r.markdown.contains("| human-high-dynamic |"));
+    svg(
+        &o.out.join("conventions-measures.svg"),
+        &["high-dynamic: efficiency", "+contextual", "social", "human"],
+    );
+    svg(
+        &o.out.join("conventions-models.svg"),
+        &["high-dynamic-contextual, dyad"],
+    );
+}
