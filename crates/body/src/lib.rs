@@ -467,6 +467,15 @@ pub fn noise_terms<R: Rng + ?Sized>(reads: Reads, p: &SensorParams, rng: &mut R)
     Percept { pairs }
 }
 
+/// The largest magnitude a standard normal draw of [`noise_terms`] can have: 12.25 (the sampler's
+/// own bound is 12.226). rand_distr's ziggurat returns `|x| < 3.911` from its boxes; in the tail it
+/// returns `R - x` with `R = 3.6542` and `x = ln(u) / R`, `u` an `Open01` float (at least
+/// `2^-53`), accepted only if `-2 ln(v) >= x^2` for a second `Open01` `v`, so
+/// `x^2 <= 2 * 53 ln 2` and `|R - x| <= 3.6542 + 8.5716 = 12.2258`. Sensor noise is therefore
+/// bounded, `|sigma n| <= 12.25 sigma`: the early exit of the simulator's loop bounds the wheel
+/// commands with it (docs/model.md, "Exact early exits"); a test drives the sampler to the bound.
+pub const NORMAL_BOUND: f64 = 12.25;
+
 /// Separate two discs whose centres are closer than `min_distance` (the sum of their radii).
 ///
 /// Each centre moves half the overlap along the line between them, so after the call they touch
@@ -598,6 +607,49 @@ mod tests {
             sense(&pose, &[far; MAX_KINDS], Reads::ALL, &params, &mut a),
             sense(&pose, &[far; MAX_KINDS], Reads::ALL, &params, &mut b)
         );
+    }
+
+    /// A generator that returns the words it is given, in order.
+    struct Script(Vec<u64>);
+    impl rand::RngCore for Script {
+        fn next_u32(&mut self) -> u32 {
+            self.next_u64() as u32
+        }
+        fn next_u64(&mut self) -> u64 {
+            self.0.remove(0)
+        }
+        fn fill_bytes(&mut self, _: &mut [u8]) {
+            unreachable!("the normal sampler draws words")
+        }
+    }
+
+    #[test]
+    fn a_normal_draw_is_within_its_bound_and_the_bound_is_nearly_reached() {
+        use rand_distr::StandardNormal;
+        // Box 0 (low byte 0) with |u| near 1: beyond box 1's edge, so the tail. The tail's first
+        // Open01 word 112 << 12 gives u = 112.5 * 2^-52, x = ln(u) / R = -8.57; the second, 0,
+        // gives v = 2^-53, the smallest, which accepts the largest |x|: -2 ln v = 73.48 >= x^2.
+        let mut rng = Script(vec![0xFFFF_F000_0000_0000 & !0xFF, 112 << 12, 0]);
+        let n: f64 = rng.sample(StandardNormal);
+        assert!(n.abs() <= NORMAL_BOUND, "{n}");
+        assert!(n.abs() > 12.2, "{n}: the tail's largest value is 12.2258");
+        // A larger |x| in the tail (the first Open01 word 100 << 12, x = -8.60) is refused by the test
+        // -2 ln v >= x^2 and drawn again: the bound is the sampler's, not a guess.
+        let mut rng = Script(vec![
+            0xFFFF_F000_0000_0000 & !0xFF,
+            100 << 12,
+            0,
+            1 << 40,
+            0,
+        ]);
+        let n: f64 = rng.sample(StandardNormal);
+        assert!(n.abs() <= NORMAL_BOUND, "{n}");
+        // Many draws from the simulator's generator stay within it.
+        let mut rng = SimRng::seed_from_u64(5);
+        let worst = (0..1_000_000)
+            .map(|_| rng.sample::<f64, _>(StandardNormal).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < NORMAL_BOUND, "{worst}");
     }
 
     #[test]

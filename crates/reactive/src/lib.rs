@@ -162,6 +162,19 @@ impl ReactiveController for Controller {
 }
 
 impl Controller {
+    /// A bound on `|m_l + m_r|` of this controller's wheel commands, whatever it senses, when
+    /// every reading of kind `k` is at most `reading[k]` in magnitude: what the simulator's early
+    /// exit needs to bound a body's speed (docs/model.md, "Exact early exits"). `None` for a
+    /// custom controller, which promises nothing.
+    pub fn wheel_sum_bound(&self, reading: [f64; MAX_KINDS]) -> Option<f64> {
+        match self {
+            Controller::Braitenberg(c) => Some(c.wheel_sum_bound(reading)),
+            // Both wheels are `f`: the sum `2f` is exact.
+            Controller::ForwardOnly(c) => Some(2.0 * c.forward.abs()),
+            Controller::Custom(_) => None,
+        }
+    }
+
     /// Whether agents with `self` and agents with `other` may share lanes: the same built-in
     /// controller with the same parameters (a lane method computes every lane with one
     /// controller). A custom controller shares with none, so each of its dyads runs alone.
@@ -483,6 +496,42 @@ impl Braitenberg {
         &self.params
     }
 
+    /// A bound on `|m_l + m_r|` of [`ReactiveController::wheels`] (and of its lane method, the
+    /// same bits) for any percept and inhibition whose readings of kind `k` are at most
+    /// `reading[k]` in magnitude.
+    ///
+    /// Every behaviour adds `(x, -x)` to the differential terms (`seek`: `(g_r - g_l, g_l -
+    /// g_r)`, and IEEE subtraction and addition are exactly odd), so the summed terms are
+    /// `(d, -d)` bit for bit and the commands are `f + y` and `f - y` with `y = d / 3` (mean)
+    /// or `d` (sum), each rounded once: `|m_l + m_r| <= 2|f| + 2u(|f| + |y|)` before the
+    /// final rounding, with `u = 2^-53`. `|y|` is bounded by the transfers' largest values on the
+    /// readings' range (`|g| <= |c| e^(|k| s)` or `|c| s`, `fast_exp` within 1e-14), with a
+    /// relative slack of `1e-9` for every rounding of the bound itself. Infinite (no bound)
+    /// when a transfer can overflow.
+    pub fn wheel_sum_bound(&self, reading: [f64; MAX_KINDS]) -> f64 {
+        let q = &self.params;
+        let w = &q.wiring;
+        let g = |b: &BehaviourParams, c: f64, t: Tap| {
+            let s = reading[t.kind].abs();
+            match b.transfer {
+                Transfer::Linear => c.abs() * s,
+                Transfer::Exp => c.abs() * (b.k.abs() * s).exp(),
+            }
+        };
+        // |d| <= sum over behaviours of |g_r - g_l| <= 2 max |g|.
+        let d = 2.0
+            * (g(&q.seek_high, self.c_high, w.seek_high)
+                + g(&q.seek_low, self.c_low, w.seek_low)
+                + g(&q.avoid, self.c_avoid, w.avoid));
+        let y = match q.combine {
+            Combine::Mean => d / 3.0,
+            Combine::Sum => d,
+        };
+        let f = q.forward.abs();
+        let u = f64::EPSILON / 2.0;
+        (2.0 * f + 2.0 * u * (f + y)) * (1.0 + 1e-9)
+    }
+
     /// Seeking: crossed excitatory, direct inhibitory. The `(dl, dr)` differential terms of a
     /// pair's transfers `[g(s.left), g(s.right)]` (avoidance: the same of the sides exchanged,
     /// [`Response::orient`]).
@@ -663,6 +712,49 @@ mod tests {
             }
             assert_eq!(b.wheels(&p, inh), b.wheels(&blanked, inh), "{inh:?}");
         }
+    }
+
+    #[test]
+    fn the_wheel_sum_stays_within_its_bound_whatever_is_sensed() {
+        // A small deterministic generator: readings anywhere in [-bound, bound].
+        let mut z: u64 = 3;
+        let mut next = move || {
+            z = z
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let reading = [1.4, 1.4, 1.7];
+        for (preset, scale) in [
+            (Preset::Ref2017, 4.0),
+            (Preset::Ref2017, 32.0),
+            (Preset::PaperLinear, 1.0),
+        ] {
+            let b = Braitenberg::new(preset.params(), scale);
+            let bound = Controller::from(b).wheel_sum_bound(reading).unwrap();
+            // Just above 2f: the sum is 2f up to the rounding of the two commands.
+            assert!((0.6..0.6 + 1e-6).contains(&bound), "{bound}");
+            for i in 0..20000 {
+                let p = Percept::of(&std::array::from_fn::<_, 3, _>(|k| {
+                    pair(reading[k] * next(), reading[k] * next())
+                }));
+                let inh = Inhibition {
+                    seek_high: i % 2 == 0,
+                    seek_low: i % 3 == 0,
+                    avoid: i % 5 == 0,
+                };
+                let w = b.wheels(&p, inh);
+                assert!((w.left + w.right).abs() <= bound, "{preset:?} {p:?}: {w:?}");
+            }
+        }
+        // The switched-off layer drives at exactly 2f; a custom controller promises nothing.
+        let f = Controller::from(ForwardOnly { forward: -0.3 });
+        assert_eq!(f.wheel_sum_bound(reading), Some(0.6));
+        // A transfer that can overflow has no bound.
+        let mut p = Preset::Ref2017.params();
+        p.avoid.k = 800.0;
+        let b = Braitenberg::new(p, 4.0);
+        assert_eq!(b.wheel_sum_bound(reading), f64::INFINITY);
     }
 
     #[test]

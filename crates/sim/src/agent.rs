@@ -28,6 +28,13 @@ pub trait StepObserver {
     fn step(&mut self, _step: u32, _poses: &[Pose; 2]) {}
     /// Called when a play ends: `counted` is false for a play that is replayed.
     fn round_end(&mut self, _round: u32, _counted: bool) {}
+    /// Whether this observer looks at the steps (its [`step`](Self::step) does anything): if
+    /// not, a play whose timeout is already certain may stop stepping (the loop's exact early
+    /// exit, `docs/model.md`), and `step` is not called for the steps it skips. Every observer
+    /// watches by default; `()` does not.
+    fn watches_steps(&self) -> bool {
+        true
+    }
 }
 
 /// Records every pose of every counted round (replayed plays are dropped).
@@ -55,7 +62,11 @@ impl StepObserver for TrajectoryRecorder {
     }
 }
 
-impl StepObserver for () {}
+impl StepObserver for () {
+    fn watches_steps(&self) -> bool {
+        false
+    }
+}
 
 /// An observer borrowed is an observer (the one-lane loop holds `&mut` the caller's).
 impl<O: StepObserver + ?Sized> StepObserver for &mut O {
@@ -67,5 +78,8 @@ impl<O: StepObserver + ?Sized> StepObserver for &mut O {
     }
     fn round_end(&mut self, round: u32, counted: bool) {
         (**self).round_end(round, counted)
+    }
+    fn watches_steps(&self) -> bool {
+        (**self).watches_steps()
     }
 }

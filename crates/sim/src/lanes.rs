@@ -21,8 +21,8 @@ use crl_body::lanes::{
     PerceptLanes, PointLanes, PoseLanes, VelocityLanes, WheelLanes, contact_lanes, damped_lanes,
     drive_lanes, resolve_lanes, sense_lanes,
 };
-use crl_body::{Drive, MAX_KINDS, Percept, Reads, Velocity, noise_terms};
-use crl_game::{Emitter, Layout, Resolution};
+use crl_body::{Drive, MAX_KINDS, NORMAL_BOUND, Percept, Reads, Velocity, noise_terms};
+use crl_game::{Emitter, Layout, Resolution, Rule, TimeoutKind};
 use crl_reactive::ReactiveController;
 use crl_reactive::lanes::InhibitionLanes;
 
@@ -93,9 +93,20 @@ pub fn simulate_dyads(
     make: &mut dyn FnMut(u32) -> [Agent; 2],
 ) -> Vec<DyadRecord> {
     match Isa::best() {
-        Isa::Baseline => Batch::<1, ()>::new(world, dyads, rounds, make, [()]).run(),
+        Isa::Baseline => Batch::<1, ()>::new(world, dyads, rounds, make, [()], EarlyExit::On).run(),
         isa => simulate_dyads_on(isa, world, dyads, rounds, make),
     }
+}
+
+/// Whether a play whose timeout is already certain stops stepping (docs/model.md, "Exact early
+/// exits"): the records are the same either way, bit for bit (tested); `Off` steps every play
+/// to its end, for the tests that compare the two.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EarlyExit {
+    /// Stop a play once its timeout and its kind are proven (the default everywhere).
+    On,
+    /// Step every play to its end.
+    Off,
 }
 
 /// [`simulate_dyads`] [`LANES`] wide in the build `isa`, or in the baseline build where the
@@ -108,6 +119,18 @@ pub fn simulate_dyads_on(
     rounds: u32,
     make: &mut dyn FnMut(u32) -> [Agent; 2],
 ) -> Vec<DyadRecord> {
+    simulate_dyads_exiting(isa, EarlyExit::On, world, dyads, rounds, make)
+}
+
+/// [`simulate_dyads_on`] with the early exit on or off: the same records either way.
+pub fn simulate_dyads_exiting(
+    isa: Isa,
+    exit: EarlyExit,
+    world: &World,
+    dyads: &[(u32, u64)],
+    rounds: u32,
+    make: &mut dyn FnMut(u32) -> [Agent; 2],
+) -> Vec<DyadRecord> {
     #[cfg(target_arch = "x86_64")]
     if isa != Isa::Baseline && isa.available() {
         #[allow(unsafe_code)]
@@ -115,13 +138,13 @@ pub fn simulate_dyads_on(
         // processor has the features it enables, which `available` has just checked.
         return unsafe {
             match isa {
-                Isa::Avx512 => run_avx512(world, dyads, rounds, make),
-                _ => run_avx2(world, dyads, rounds, make),
+                Isa::Avx512 => run_avx512(world, dyads, rounds, make, exit),
+                _ => run_avx2(world, dyads, rounds, make, exit),
             }
         };
     }
     let _ = isa;
-    Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
+    Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES], exit).run()
 }
 
 /// [`simulate_dyads`] `W` lanes wide in the baseline build, lane `l` watched by `obs[l]`
@@ -134,7 +157,7 @@ pub fn simulate_dyads_watched<const W: usize, O: StepObserver>(
     make: &mut dyn FnMut(u32) -> [Agent; 2],
     obs: [O; W],
 ) -> Vec<DyadRecord> {
-    Batch::<W, O>::new(world, dyads, rounds, make, obs).run()
+    Batch::<W, O>::new(world, dyads, rounds, make, obs, EarlyExit::On).run()
 }
 
 /// One dyad in a single lane, watched by `obs` ([`simulate_dyad`]).
@@ -148,7 +171,15 @@ pub(crate) fn simulate_alone<O: StepObserver>(
 ) -> DyadRecord {
     let mut agents = Some(agents);
     let mut make = |_: u32| agents.take().expect("one dyad, made once");
-    let mut out = Batch::<1, &mut O>::new(world, &[(dyad, seed)], rounds, &mut make, [obs]).run();
+    let mut out = Batch::<1, &mut O>::new(
+        world,
+        &[(dyad, seed)],
+        rounds,
+        &mut make,
+        [obs],
+        EarlyExit::On,
+    )
+    .run();
     out.pop().expect("one dyad, one record")
 }
 
@@ -162,16 +193,21 @@ pub(crate) fn play_alone<O: StepObserver>(
     obs: &mut O,
 ) -> (Resolution, u32) {
     let mut s = Steps::<1>::default();
-    s.launch(0, play, world);
-    for step in 1..=world.max_steps {
-        s.draw_noise(0, noise, world);
-        s.step(world, agents);
-        obs.step(step, &s.poses_of(0));
-        if let Some(end) = s.judge(0, step, play, world) {
-            return end;
+    s.launch(0, play, world, agents, !obs.watches_steps());
+    if world.max_steps == 0 {
+        return (s.timed_out(0, world), 0);
+    }
+    let mut step = 0;
+    loop {
+        let mut going = [Some(Going {
+            noise: &mut *noise,
+            play,
+            step: &mut step,
+        })];
+        if s.advance(world, agents, &mut going, std::array::from_mut(obs)) != 0 {
+            return s.end[0].take().expect("the play ended");
         }
     }
-    (s.timed_out(0, world), world.max_steps)
 }
 
 /// A build of the lane loop for a target feature: the one-line body of each, which the
@@ -186,8 +222,9 @@ macro_rules! lane_build {
             dyads: &[(u32, u64)],
             rounds: u32,
             make: &mut dyn FnMut(u32) -> [Agent; 2],
+            exit: EarlyExit,
         ) -> Vec<DyadRecord> {
-            Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES]).run()
+            Batch::<LANES, ()>::new(world, dyads, rounds, make, [(); LANES], exit).run()
         }
     };
 }
@@ -219,7 +256,23 @@ struct Steps<const W: usize> {
     noise: [PerceptLanes<W>; 2],
     percepts: [PerceptLanes<W>; 2],
     wheels: [WheelLanes<W>; 2],
+    /// A bound on how far either body of each lane can move in one step this play (its drive
+    /// alone, [`step_bound`]); infinite where the early exit does not apply.
+    speed: [f64; W],
+    /// How each lane's play ended, from the step it ended until its lane is refilled.
+    end: [Option<(Resolution, u32)>; W],
 }
+
+/// A lane's part in one step: its dyad's noise stream, its play and the steps it has taken.
+struct Going<'a> {
+    noise: &'a mut SimRng,
+    play: &'a Play,
+    step: &'a mut u32,
+}
+
+/// How often (in steps) a lane checks whether its play's timeout is certain: a few operations
+/// per check, and at most this many steps stepped past the first step it could have stopped at.
+const EXIT_EVERY: u32 = 16;
 
 impl<const W: usize> Default for Steps<W> {
     fn default() -> Self {
@@ -232,14 +285,23 @@ impl<const W: usize> Default for Steps<W> {
             noise: Default::default(),
             percepts: Default::default(),
             wheels: Default::default(),
+            speed: [f64::INFINITY; W],
+            end: [None; W],
         }
     }
 }
 
 impl<const W: usize> Steps<W> {
-    /// Set lane `l` for the start of `play`.
+    /// Set lane `l` for the start of `play` by `agents`; `exit`: whether its play may stop
+    /// once its timeout is certain (its observer does not watch the steps).
     #[inline(always)]
-    fn launch(&mut self, l: usize, play: &Play, world: &World) {
+    fn launch(&mut self, l: usize, play: &Play, world: &World, agents: &[Agent; 2], exit: bool) {
+        self.speed[l] = if exit {
+            step_bound(world, agents)
+        } else {
+            f64::INFINITY
+        };
+        self.end[l] = None;
         for i in 0..2 {
             self.poses[i].set(l, play.poses[i]);
             // At rest at every launch (ref-2017's `restart` stops both bodies before a round).
@@ -327,6 +389,119 @@ impl<const W: usize> Steps<W> {
         }
     }
 
+    /// One step of the lanes in `going` (the others idle): the one definition of a step's
+    /// sequence. Each lane's noise from its own stream (player 1's draws, then player 2's),
+    /// the step of every lane ([`Steps::step`]), then lane by lane its observer's view and the
+    /// rules: a reach ends the play, so does the last step, and so does a timeout proven certain
+    /// (checked every [`EXIT_EVERY`] steps, [`Steps::certain_timeout`]), whose remaining steps'
+    /// noise is drawn, as stepping would draw it, without the physics. The lanes whose play
+    /// ended, one bit each; how it ended is in `end`.
+    #[inline(always)]
+    fn advance<O: StepObserver>(
+        &mut self,
+        world: &World,
+        agents: &[Agent; 2],
+        going: &mut [Option<Going<'_>>; W],
+        obs: &mut [O; W],
+    ) -> u64 {
+        const { assert!(W <= 64, "one bit per lane") };
+        for (l, g) in going.iter_mut().enumerate() {
+            if let Some(g) = g {
+                self.draw_noise(l, g.noise, world);
+            }
+        }
+        self.step(world, agents);
+        let mut ended = 0;
+        for (l, g) in going.iter_mut().enumerate() {
+            let Some(g) = g else {
+                continue;
+            };
+            *g.step += 1;
+            let step = *g.step;
+            obs[l].step(step, &self.poses_of(l));
+            self.end[l] = if let Some(end) = self.judge(l, step, g.play, world) {
+                Some(end)
+            } else if step == world.max_steps {
+                Some((self.timed_out(l, world), step))
+            } else if step % EXIT_EVERY == 0
+                && let Some(kind) = self.certain_timeout(l, step, world)
+            {
+                for _ in step..world.max_steps {
+                    self.draw_noise(l, g.noise, world);
+                }
+                let timed_out = Resolution {
+                    timeout_kind: Some(kind),
+                    ..Resolution::tie(true)
+                };
+                Some((timed_out, world.max_steps))
+            } else {
+                continue;
+            };
+            ended |= 1 << l;
+        }
+        ended
+    }
+
+    /// Whether lane `l`'s play, after its step `step`, must time out, and how: the proof of
+    /// docs/model.md ("Exact early exits") with its conditions. Each body moves at most
+    /// `speed[l]` per step by its drive (a bound on the commands' sum, whatever is sensed)
+    /// and at most as much again by a push-apart; if neither can come within reach of a
+    /// spot in the steps left, the play times out, and if both stay beyond the sensor range
+    /// of both spots it is an escape, if one stays within it a standoff. Every comparison
+    /// fails on NaN, so a lane with a non-finite value never exits.
+    #[inline(always)]
+    fn certain_timeout(&self, l: usize, step: u32, world: &World) -> Option<TimeoutKind> {
+        let s = self.speed[l];
+        if !s.is_finite() {
+            return None;
+        }
+        let left = f64::from(world.max_steps - step);
+        let [a, b] = self.positions(l);
+        let cd = world.contact_distance;
+        // Every coordinate stays below `far` in magnitude for the steps left; `slack` covers,
+        // per step, the rounding of the drive, the push-apart and these distances (each a few
+        // ulps of `far`, under a billionth of it).
+        let far = a.abs().max_element().max(b.abs().max_element()) + left * (2.0 * s + 1.0) + 1.0;
+        let bounded = far < 1e9; // false on NaN, as every test below
+        if !bounded {
+            return None;
+        }
+        let slack = 1e-9 * (1.0 + cd + far);
+        let apart = a.distance(b);
+        // The push-apart leaves the bodies `cd` apart (to rounding); closer, no proof.
+        let touching_at_most = apart >= cd - slack;
+        if !touching_at_most {
+            return None;
+        }
+        // Bodies too far apart to touch in the steps left move by their drive alone; otherwise a
+        // push moves each by at most half the overlap one step makes, at most `s` more.
+        let never_touch = apart - 2.0 * left * (s + slack) > cd + slack;
+        let per_step = if never_touch { s } else { 2.0 * s } + slack;
+        let travel = left * per_step;
+        let arena = &world.arena;
+        let range = world.sensors.range;
+        let mut blind = true;
+        let mut sees = false;
+        for p in [a, b] {
+            for spot in [arena.top, arena.bottom] {
+                let d = p.distance(spot);
+                let out_of_reach = d - travel > arena.reach_radius + slack;
+                if !out_of_reach {
+                    return None;
+                }
+                blind &= d - travel > range + slack;
+                sees |= d + travel < range - slack;
+            }
+        }
+        if blind {
+            Some(TimeoutKind::Escape)
+        } else if sees {
+            Some(TimeoutKind::Standoff)
+        } else {
+            None
+        }
+    }
+
     /// Both poses of lane `l`.
     #[inline(always)]
     fn poses_of(&self, l: usize) -> [crl_body::Pose; 2] {
@@ -372,6 +547,36 @@ impl<const W: usize> Steps<W> {
     }
 }
 
+/// A bound on how far a body of `world` driven by either of `agents` moves in one step by its
+/// drive, whatever it senses; infinite where the early exit's proof does not hold
+/// (docs/model.md, "Exact early exits"): the settled drive on the open plane with the
+/// push-apart, a rule that ends a play only by a reach, and controllers whose commands'
+/// sum is bounded (the built-ins). A reading is an activation in `[0, 1]` plus noise of at
+/// most `NORMAL_BOUND` standard deviations; the speed is `k_v (m_l + m_r)`, the step
+/// `v dt` along a unit heading.
+fn step_bound(world: &World, agents: &[Agent; 2]) -> f64 {
+    // Both rules end a play only when a body is within reach of a spot (`Arena::within_reach`
+    // comes first in `judge` and `judge_sexes`); a new rule must be checked here.
+    match world.rule {
+        Rule::BattleOfTheExes | Rule::BattleOfTheSexes => {}
+    }
+    if !(matches!(world.physics.drive, Drive::Settled(_)) && world.physics.open_push_apart()) {
+        return f64::INFINITY;
+    }
+    let reading = std::array::from_fn(|k| {
+        (1.0 + world.sensors.pairs[k].noise.abs() * NORMAL_BOUND) * (1.0 + 1e-9)
+    });
+    let mut sum: f64 = 0.0;
+    for a in agents {
+        match a.controller.wheel_sum_bound(reading) {
+            Some(m) if m.is_finite() => sum = sum.max(m),
+            _ => return f64::INFINITY,
+        }
+    }
+    let s = world.drive.k_v.abs() * sum * world.dt.abs() * (1.0 + 1e-9);
+    if s.is_finite() { s } else { f64::INFINITY }
+}
+
 /// A dyad in a lane.
 struct Lane<'w> {
     run: DyadRun<'w>,
@@ -393,6 +598,7 @@ struct Batch<'w, 'm, const W: usize, O: StepObserver> {
     /// Lane `l`'s observer watches whichever dyad is in lane `l`.
     obs: [O; W],
     steps: Steps<W>,
+    exit: EarlyExit,
 }
 
 impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
@@ -402,6 +608,7 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
         rounds: u32,
         make: &'m mut dyn FnMut(u32) -> [Agent; 2],
         obs: [O; W],
+        exit: EarlyExit,
     ) -> Self {
         Self {
             world,
@@ -413,6 +620,7 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
             lanes: std::array::from_fn(|_| None),
             obs,
             steps: Steps::default(),
+            exit,
         }
     }
 
@@ -469,7 +677,8 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
         while !run.done() {
             let play = run.start_play();
             self.obs[l].round_start(&play.layout, play.actions, &play.poses);
-            self.steps.launch(l, &play, self.world);
+            let exit = self.exit == EarlyExit::On && !self.obs[l].watches_steps();
+            self.steps.launch(l, &play, self.world, &run.agents, exit);
             if self.world.max_steps > 0 {
                 return Some(Lane {
                     run,
@@ -492,28 +701,34 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
         }
         let world = self.world;
         while self.lanes.iter().any(Option::is_some) {
-            // Noise, lane by lane from each dyad's stream.
-            for (l, lane) in self.lanes.iter_mut().enumerate() {
-                if let Some(lane) = lane {
-                    self.steps.draw_noise(l, &mut lane.run.noise, world);
-                }
-            }
-            // The controllers every filled lane shares (a borrow of the lanes alone).
-            let lead = self.lanes.iter().flatten().next().map(|l| &l.run.agents);
-            self.steps.step(world, lead.expect("a lane is filled"));
-            for l in 0..W {
-                let Some(lane) = &mut self.lanes[l] else {
-                    continue;
-                };
-                lane.step += 1;
-                self.obs[l].step(lane.step, &self.steps.poses_of(l));
-                let end = match self.steps.judge(l, lane.step, &lane.play, world) {
-                    Some(end) => end,
-                    None if lane.step == world.max_steps => {
-                        (self.steps.timed_out(l, world), world.max_steps)
+            let ended = {
+                // Each filled lane's part, and the controllers every filled lane shares.
+                let mut lead = None;
+                let mut going: [Option<Going<'_>>; W] = std::array::from_fn(|_| None);
+                for (g, lane) in going.iter_mut().zip(self.lanes.iter_mut()) {
+                    if let Some(Lane {
+                        run, play, step, ..
+                    }) = lane
+                    {
+                        lead.get_or_insert(&run.agents);
+                        *g = Some(Going {
+                            noise: &mut run.noise,
+                            play,
+                            step,
+                        });
                     }
-                    None => continue,
-                };
+                }
+                let lead = lead.expect("a lane is filled");
+                self.steps.advance(world, lead, &mut going, &mut self.obs)
+            };
+            if ended == 0 {
+                continue;
+            }
+            for l in 0..W {
+                if ended & (1 << l) == 0 {
+                    continue;
+                }
+                let end = self.steps.end[l].take().expect("the play ended");
                 let Lane {
                     mut run,
                     play,
