@@ -248,14 +248,10 @@ impl<'w> DyadRun<'w> {
         self.round > self.rounds
     }
 
-    /// Draw the spots, let both learners choose, and launch the next play.
-    pub(crate) fn start_play(&mut self) -> Play {
-        self.start_play_with([None; 2])
-    }
-
-    /// [`DyadRun::start_play`] with the actions of the players given from outside (`Some`) in
-    /// place of their learners' choices: a given action draws nothing from the learner's
-    /// stream, so the other streams are those of a run whose learner chose the same.
+    /// Draw the spots, let both learners choose (a player whose action is given from outside,
+    /// `Some`, takes it instead), and launch the next play: a given action draws nothing from
+    /// the learner's stream, so the other streams are those of a run whose learner chose the
+    /// same.
     pub(crate) fn start_play_with(&mut self, given: [Option<Action>; 2]) -> Play {
         let layout = Layout::draw(&self.world.arena, &mut self.game);
         let cx = |partner: usize| RoundContext {

@@ -185,7 +185,7 @@ pub(crate) fn simulate_alone<O: StepObserver>(
 
 /// One play already launched (its start seen by `obs`), stepped to its end in a single lane
 /// with the sensor noise of `noise` ([`crate::play_round`]).
-pub(crate) fn play_alone<O: StepObserver>(
+fn play_alone<O: StepObserver>(
     world: &World,
     agents: &[Agent; 2],
     play: &Play,
@@ -194,19 +194,55 @@ pub(crate) fn play_alone<O: StepObserver>(
 ) -> (Resolution, u32) {
     let mut s = Steps::<1>::default();
     s.launch(0, play, world, agents, !obs.watches_steps());
-    if world.max_steps == 0 {
-        return (s.timed_out(0, world), 0);
-    }
-    let mut step = 0;
+    s.step_to_end(world, agents, play, noise, obs)
+}
+
+/// What a dyad does after [`turn`].
+pub(crate) enum Turn {
+    /// Step this play (launched in its lane).
+    Step(Play),
+    /// A round was counted (when asked to pause there).
+    Counted,
+    /// Every round has been played.
+    Done,
+}
+
+/// The one sequence between a dyad's plays, wherever it is stepped (a lane of the lane loop, a
+/// [`crate::Session`]): end the play that `ended` (if any: replayed, or counted, learnt from and
+/// recorded), then, unless the dyad is done or `pause` asks to stop after a counted round, begin
+/// its next play in lane `l` (the spots drawn, the actions `given` or chosen by the learners,
+/// its start seen by `obs`). A play with no step allowed times out at its launch, as it stands,
+/// and the sequence goes on.
+#[allow(clippy::too_many_arguments)] // the lane, the dyad, what ended and the three choices
+pub(crate) fn turn<const W: usize, O: StepObserver>(
+    steps: &mut Steps<W>,
+    l: usize,
+    run: &mut DyadRun<'_>,
+    mut ended: Option<(Play, (Resolution, u32))>,
+    given: [Option<Action>; 2],
+    obs: &mut O,
+    exit: EarlyExit,
+    pause: bool,
+) -> Turn {
     loop {
-        let mut going = [Some(Going {
-            noise: &mut *noise,
-            play,
-            step: &mut step,
-        })];
-        if s.advance(world, agents, &mut going, std::array::from_mut(obs)) != 0 {
-            return s.end[0].take().expect("the play ended");
+        if let Some((play, (res, taken))) = ended.take() {
+            let counted = run.records().len();
+            run.end_play(&play, res, taken, obs);
+            if pause && run.records().len() > counted {
+                return Turn::Counted;
+            }
         }
+        if run.done() {
+            return Turn::Done;
+        }
+        let play = run.start_play_with(given);
+        obs.round_start(&play.layout, play.actions, &play.poses);
+        let exits = exit == EarlyExit::On && !obs.watches_steps();
+        steps.launch(l, &play, &run.world, &run.agents, exits);
+        if run.world.max_steps > 0 {
+            return Turn::Step(play);
+        }
+        ended = Some((play, (steps.timed_out(l, &run.world), 0)));
     }
 }
 
@@ -243,7 +279,7 @@ lane_build!(
 );
 
 /// The bodies of `W` lanes, structure of arrays, and one step of all of them.
-struct Steps<const W: usize> {
+pub(crate) struct Steps<const W: usize> {
     poses: [PoseLanes<W>; 2],
     /// The damped drive's velocities (unused by the settled drive).
     vel: [VelocityLanes<W>; 2],
@@ -547,6 +583,35 @@ impl<const W: usize> Steps<W> {
     }
 }
 
+impl Steps<1> {
+    /// Lane 0's play, launched, stepped to its end with the noise of `noise` (the one-lane
+    /// loop of a single play and of a [`crate::Session`]): how it ended and the steps taken.
+    pub(crate) fn step_to_end<O: StepObserver>(
+        &mut self,
+        world: &World,
+        agents: &[Agent; 2],
+        play: &Play,
+        noise: &mut SimRng,
+        obs: &mut O,
+    ) -> (Resolution, u32) {
+        if world.max_steps == 0 {
+            return (self.timed_out(0, world), 0);
+        }
+        let mut obs = [obs];
+        let mut step = 0;
+        loop {
+            let mut going = [Some(Going {
+                noise: &mut *noise,
+                play,
+                step: &mut step,
+            })];
+            if self.advance(world, agents, &mut going, &mut obs) & 1 != 0 {
+                return self.end[0].take().expect("the play ended");
+            }
+        }
+    }
+}
+
 /// A bound on how far a body of `world` driven by either of `agents` moves in one step by its
 /// drive, whatever it senses; infinite where the early exit's proof does not hold
 /// (docs/model.md, "Exact early exits"): the settled drive on the open plane with the
@@ -662,7 +727,7 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
                 continue;
             }
             let run = DyadRun::new(self.world, agents, self.rounds, dyad, seed);
-            if let Some(lane) = self.start(l, run, slot) {
+            if let Some(lane) = self.start(l, run, slot, None) {
                 self.lanes[l] = Some(lane);
                 return;
             }
@@ -670,28 +735,38 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
         self.lanes[l] = None;
     }
 
-    /// Start `run`'s next play in lane `l`: the lane, or `None` when the dyad has no round left
-    /// (its record is then in the output). With no step allowed, a play times out at its
-    /// launch, as it stands.
-    fn start(&mut self, l: usize, mut run: DyadRun<'w>, slot: usize) -> Option<Lane<'w>> {
-        while !run.done() {
-            let play = run.start_play();
-            self.obs[l].round_start(&play.layout, play.actions, &play.poses);
-            let exit = self.exit == EarlyExit::On && !self.obs[l].watches_steps();
-            self.steps.launch(l, &play, self.world, &run.agents, exit);
-            if self.world.max_steps > 0 {
-                return Some(Lane {
-                    run,
-                    play,
-                    step: 0,
-                    slot,
-                });
+    /// End lane `l`'s play that just `ended` (if any) and start `run`'s next play there
+    /// ([`turn`]): the lane, or `None` when the dyad has no round left (its record is then in
+    /// the output).
+    fn start(
+        &mut self,
+        l: usize,
+        mut run: DyadRun<'w>,
+        slot: usize,
+        ended: Option<(Play, (Resolution, u32))>,
+    ) -> Option<Lane<'w>> {
+        let turned = turn(
+            &mut self.steps,
+            l,
+            &mut run,
+            ended,
+            [None; 2],
+            &mut self.obs[l],
+            self.exit,
+            false,
+        );
+        match turned {
+            Turn::Step(play) => Some(Lane {
+                run,
+                play,
+                step: 0,
+                slot,
+            }),
+            Turn::Counted | Turn::Done => {
+                self.out[slot] = Some(run.finish());
+                None
             }
-            let end = self.steps.timed_out(l, self.world);
-            run.end_play(&play, end, 0, &mut self.obs[l]);
         }
-        self.out[slot] = Some(run.finish());
-        None
     }
 
     #[inline(always)]
@@ -730,13 +805,9 @@ impl<'w, 'm, const W: usize, O: StepObserver> Batch<'w, 'm, W, O> {
                 }
                 let end = self.steps.end[l].take().expect("the play ended");
                 let Lane {
-                    mut run,
-                    play,
-                    slot,
-                    ..
+                    run, play, slot, ..
                 } = self.lanes[l].take().expect("the lane is filled");
-                run.end_play(&play, end.0, end.1, &mut self.obs[l]);
-                match self.start(l, run, slot) {
+                match self.start(l, run, slot, Some((play, end))) {
                     Some(lane) => self.lanes[l] = Some(lane),
                     None => self.fill(l),
                 }

@@ -3,7 +3,8 @@
 //!
 //! A [`Session`] is the dyad run of a normal run (`DyadRun`, the same spot draws, random
 //! streams, replays, learning and records) whose plays are stepped by the one step loop of
-//! [`crate::lanes`] in a single lane, as [`crate::play_round`] does. Each [`Session::play`] is
+//! [`crate::lanes`] in a single lane, as [`crate::play_round`] does, and go between plays by
+//! the lane loop's own sequence (`lanes::turn`). Each [`Session::play`] is
 //! one counted round: a player's action is either given (`Some`) or chosen by its own learner
 //! (`None`), exactly as in a normal run. Driven with the actions a run's learners chose, a session
 //! gives that run's round records (tested in `crates/crl/tests/stepper.rs`).
@@ -12,7 +13,7 @@ use crl_adaptive::{Action, State};
 
 use crate::agent::{Agent, StepObserver};
 use crate::dyad::{DyadRecord, DyadRun, RoundRecord};
-use crate::lanes::play_alone;
+use crate::lanes::{EarlyExit, Steps, Turn, turn};
 use crate::world::World;
 
 /// One dyad played round by round.
@@ -59,17 +60,19 @@ impl<'w> Session<'w> {
         obs: &mut O,
     ) -> Option<RoundRecord> {
         let run = &mut self.run;
-        while !run.done() {
-            let counted = run.records().len();
-            let play = run.start_play_with(actions);
-            obs.round_start(&play.layout, play.actions, &play.poses);
-            let (res, steps) = play_alone(&run.world, &run.agents, &play, &mut run.noise, obs);
-            run.end_play(&play, res, steps, obs);
-            if run.records().len() > counted {
-                return run.records().last().copied();
+        let mut steps = Steps::<1>::default();
+        let mut ended = None;
+        loop {
+            match turn(&mut steps, 0, run, ended, actions, obs, EarlyExit::On, true) {
+                Turn::Step(play) => {
+                    let end =
+                        steps.step_to_end(&run.world, &run.agents, &play, &mut run.noise, obs);
+                    ended = Some((play, end));
+                }
+                Turn::Counted => return run.records().last().copied(),
+                Turn::Done => return None,
             }
         }
-        None
     }
 
     /// Whether every round has been played.
