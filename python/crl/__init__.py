@@ -9,12 +9,10 @@ of its subclasses) with the message `crl` prints.
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Union
+from typing import Iterable, Optional, Union
 
 try:
     from crl import _crl
@@ -33,6 +31,8 @@ except ImportError as e:
         name="crl._crl",
     ) from e
 from crl._crl import ConfigError, CrlError, LearnerError, ResultsError, __version__
+from crl._args import Config, _config, _count, _overrides
+from crl._results import Result, _read
 
 __all__ = [
     "Action",
@@ -61,137 +61,6 @@ __all__ = [
 ]
 
 # --- runs, checks and results (pyapi) ---------------------------------------------------------
-
-#: An experiment: the path of an experiment file, or a dict of the same shape.
-Config = Union[str, os.PathLike, Mapping[str, Any]]
-
-
-def _config(config: Config) -> Any:
-    """A path as a string, a dict as it is (the extension converts it value by value)."""
-    if isinstance(config, Mapping):
-        return dict(config)
-    return os.fspath(config)
-
-
-def _overrides(set: Union[str, Iterable[str], None]) -> list:
-    """`set=` as the list of `KEY=VALUE` strings: one string is one override (not its
-    characters)."""
-    if set is None:
-        return []
-    if isinstance(set, str):
-        return [set]
-    return list(set)
-
-
-def _count(flag: str, value: Optional[int], bits: int, least: int = 0) -> Optional[int]:
-    """A count or seed flag (`dyads`, `seed`, `threads`) checked to fit its unsigned integer,
-    so that a negative value is a `ConfigError` naming it rather than an `OverflowError`
-    (`dyads=0` is left to the run, which refuses it with the CLI's message)."""
-    if value is None:
-        return None
-    if not 0 <= value < 2**bits:
-        raise ConfigError(f"{flag}={value}: an integer in {least}..={2**bits - 1}")
-    return value
-
-
-def _table(out: Path, name: str):
-    """`out/NAME.csv` (or `NAME.parquet`) as a DataFrame."""
-    import pandas as pd
-
-    parquet = out / f"{name}.parquet"
-    if parquet.exists():
-        return pd.read_parquet(parquet)
-    return pd.read_csv(out / f"{name}.csv")
-
-
-#: The metrics of `summary.json`, in the report's order (docs/model.md).
-_METRICS = ("efficiency", "fairness", "stability", "stability_by_dyad", "adaptive_reliance")
-
-
-@dataclass(repr=False)
-class Result:
-    """The results of one run: the files of `crl run` read back.
-
-    `rounds`, `dyads` and `policies` are pandas DataFrames of `rounds.csv`, `dyads.csv` and
-    `policies.csv` (every column in docs/data.md); `summary` is `summary.json` as a dict; `path` is
-    the results directory when `run` was given `out`, else None (the files were in a temporary
-    directory, now removed); `manifest` is `manifest.json` as a dict.
-    """
-
-    rounds: Any
-    dyads: Any
-    policies: Any
-    summary: dict
-    path: Optional[Path] = None
-    manifest: dict = field(default_factory=dict)
-
-    def summary_frame(self):
-        """The summary as a tidy DataFrame: one row per condition (the model's, then the humans')
-        and metric, with its `mean`, `se` (the population SE of Hawkins & Goldstone's analysis)
-        and `n` (the sample each metric uses: dyads, pooled surprisal values, agents; see
-        report.md). A metric without a sample (the humans' adaptive reliance) has no row."""
-        import pandas as pd
-
-        rows = []
-        for c in self.summary.get("conditions", []):
-            for metric in _METRICS:
-                m = c.get(metric)
-                if not isinstance(m, dict) or not m.get("n"):
-                    continue  # no sample: the humans' adaptive reliance
-                rows.append(
-                    {
-                        "condition": c["name"],
-                        "model": c["model"],
-                        "mode": c["mode"],
-                        "payoff_high": c["payoff"]["high"],
-                        "payoff_low": c["payoff"]["low"],
-                        "metric": metric,
-                        "mean": m["mean"],
-                        "se": m["se"],
-                        "n": m["n"],
-                    }
-                )
-        columns = ["condition", "model", "mode", "payoff_high", "payoff_low", "metric", "mean",
-                   "se", "n"]
-        return pd.DataFrame(rows, columns=columns)
-
-    def __repr__(self) -> str:
-        frame = self.summary_frame()
-        where = f" in {self.path}" if self.path is not None else ""
-        head = (f"Result({self.summary.get('experiment', '?')!r}, seed "
-                f"{self.summary.get('seed', '?')}{where}: {len(self.dyads)} dyads, "
-                f"{len(self.rounds)} rounds)")
-        if frame.empty:
-            return head
-        table = frame.pivot_table(index="condition", columns="metric", values="mean",
-                                  sort=False)
-        table = table[[m for m in _METRICS if m in table.columns]]
-        return f"{head}\n{table.to_string(float_format=lambda x: f'{x:.3f}')}"
-
-    @classmethod
-    def read(cls, directory: Union[str, os.PathLike]) -> "Result":
-        """The results directory `directory` (complete: with its `manifest.json`) read back;
-        `ResultsError` for a directory without one (interrupted, or not a results directory),
-        with the message of `crl verify`."""
-        directory = Path(directory)
-        if not (directory / "manifest.json").is_file():
-            raise ResultsError(
-                f"{directory}: no manifest.json: the directory is incomplete (interrupted, or "
-                "not a results directory)"
-            )
-        return _read(directory, directory)
-
-
-def _read(out: Path, path: Optional[Path]) -> Result:
-    return Result(
-        rounds=_table(out, "rounds"),
-        dyads=_table(out, "dyads"),
-        policies=_table(out, "policies"),
-        summary=json.loads((out / "summary.json").read_text()),
-        path=path,
-        manifest=json.loads((out / "manifest.json").read_text()),
-    )
-
 
 def run(
     config: Config,
@@ -270,7 +139,7 @@ def resolved(
     return _crl.check(_config(config), set=_overrides(set), preset=preset, resolved=True)
 
 
-from crl import studies  # noqa: E402  (the studies build on Result)
+from crl import studies  # noqa: E402  (the studies build on crl._results, as run does)
 
 # --- learners in Python (pylearn) -------------------------------------------------------------
 

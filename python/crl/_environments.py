@@ -9,8 +9,9 @@ import numpy as np
 from gymnasium import Env, logger, spaces
 from pettingzoo import ParallelEnv
 
-from crl import _crl, _overrides
-from crl.env import ACTIONS, AGENTS, STATES
+from crl import _crl
+from crl._args import _overrides
+from crl._vocab import ACTIONS, AGENTS, STATES
 
 Config = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 

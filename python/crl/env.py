@@ -16,13 +16,7 @@ from __future__ import annotations
 
 __all__ = ["ACTIONS", "STATES", "AGENTS", "BattleOfTheExes", "SingleAgent"]
 
-#: The actions, in the order of `Discrete(3)`: the adaptive layer's choices.
-ACTIONS = ("go-high", "go-low", "none")
-#: The states, in the order of `Discrete(3)`: a player's outcome in its last counted round
-#: (`tie` before the first).
-STATES = ("high", "low", "tie")
-#: The agents, player 1 and player 2 of the experiment.
-AGENTS = ("player_1", "player_2")
+from crl._vocab import ACTIONS, AGENTS, STATES
 
 
 #: The packages the environments import (`pip install './python[env]'`).

@@ -44,6 +44,7 @@ from typing import Any, Callable, Iterable, List, Mapping, Optional, Protocol, S
 
 from crl import _crl
 from crl._crl import LearnerError, Rng
+from crl._vocab import ACTIONS, STATES
 
 __all__ = [
     "Action",
@@ -68,12 +69,12 @@ class State(str, enum.Enum):
     In this order (the order of every policy's states and of `values()`).
     """
 
-    HIGH = "high"
-    """It got the high payoff."""
-    LOW = "low"
-    """It got the low payoff."""
-    TIE = "tie"
-    """Neither got the high payoff (a tie, or a timeout)."""
+    HIGH = STATES[0]
+    """It got the high payoff (`high`)."""
+    LOW = STATES[1]
+    """It got the low payoff (`low`)."""
+    TIE = STATES[2]
+    """Neither got the high payoff (`tie`: a tie, or a timeout)."""
 
     def __str__(self) -> str:
         return self.value
@@ -85,12 +86,12 @@ class Action(str, enum.Enum):
     In this order (the order of a policy's probabilities).
     """
 
-    GO_HIGH = "go-high"
-    """Go to the high spot (inhibit low seeking)."""
-    GO_LOW = "go-low"
-    """Go to the low spot (inhibit high seeking)."""
-    NONE = "none"
-    """Inhibit nothing: leave the round to the reactive layer."""
+    GO_HIGH = ACTIONS[0]
+    """Go to the high spot (`go-high`: inhibit low seeking)."""
+    GO_LOW = ACTIONS[1]
+    """Go to the low spot (`go-low`: inhibit high seeking)."""
+    NONE = ACTIONS[2]
+    """Inhibit nothing (`none`): leave the round to the reactive layer."""
 
     def __str__(self) -> str:
         return self.value

@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Optional, Union
 
-from crl import Result, _crl, _overrides
+from crl import _crl
+from crl._args import _overrides
+from crl._results import Result
 
 __all__ = ["Study", "paper", "ablate", "sweep", "sensitivity"]
 

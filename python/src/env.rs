@@ -49,14 +49,14 @@ pub struct Dyad {
 
 /// A bad experiment, condition or learner, raised as `crl.ConfigError` (a `crl.CrlError`).
 fn crl_err(e: impl std::fmt::Display) -> PyErr {
-    crate::api::config_error(e.to_string())
+    crate::errors::config_error(e.to_string())
 }
 
 /// A pair of agents that cannot be built: a learner (an unknown name, parameters it refuses) as
 /// `crl.LearnerError`, as `crl.run` raises it; a part of the model as `crl.ConfigError`.
 fn compose_err(e: ComposeError) -> PyErr {
     match e {
-        ComposeError::Learner { .. } => crate::api::learner_error(e.to_string()),
+        ComposeError::Learner { .. } => crate::errors::learner_error(e.to_string()),
         ComposeError::Part(_) => crl_err(e),
     }
 }
@@ -118,10 +118,10 @@ impl Dyad {
         rounds: Option<u32>,
         trajectories: bool,
     ) -> PyResult<Self> {
-        // A path or a dict, loaded as `crl.run` loads it (crate::api::Source).
-        let exp = crate::api::Source::of(config)?
+        // A path or a dict, loaded as `crl.run` loads it (crate::convert::Source).
+        let exp = crate::convert::Source::of(config)?
             .load(None, &set)
-            .map_err(|e| crate::api::to_py(config.py(), &e))?;
+            .map_err(|e| crate::errors::to_py(config.py(), &e))?;
         let mut cond = match &condition {
             None => exp
                 .conditions

@@ -12,7 +12,7 @@
 //! for the call and taken back after (no unsafe, no copy of the state left behind). A Python
 //! exception, or a return value of the wrong type, cannot come back through the `Learner`
 //! trait, whose methods do not fail: the exception is handed to
-//! [`crate::api::stash_python_error`] and the run is unwound with [`resume_unwind`] (which skips
+//! [`crate::errors::stash_python_error`] and the run is unwound with [`resume_unwind`] (which skips
 //! the panic hook, so nothing is printed); when the run returns, `api.rs` raises the stashed
 //! exception as itself, traceback and all. A factory that raises is stashed the same way and
 //! refuses to build, so the run stops before it starts.
@@ -96,7 +96,7 @@ pub fn threads_for(exp: &Experiment, threads: usize) -> usize {
             let msg = CString::new(msg).unwrap_or_default();
             // Warnings turned into errors (`-W error`) raise when the run returns.
             if let Err(e) = PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 2) {
-                crate::api::stash_python_error(e);
+                crate::errors::stash_python_error(e);
             }
         });
     }
@@ -150,7 +150,7 @@ fn action_of(v: &Bound<'_, PyAny>, vocab: &Vocab) -> Option<Action> {
 
 /// A TOML table as the dict a factory gets.
 fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyDict>> {
-    Ok(crate::api::to_py_value(py, &toml::Value::Table(t.clone()))?.cast_into::<PyDict>()?)
+    Ok(crate::convert::to_py_value(py, &toml::Value::Table(t.clone()))?.cast_into::<PyDict>()?)
 }
 
 /// Where the conformance check collects what its learners raised: (high payoff, message).
@@ -186,7 +186,7 @@ fn build(
             );
             // In the conformance check the failure is its message; in a run, the exception.
             if log.is_none() {
-                crate::api::stash_python_error(e);
+                crate::errors::stash_python_error(e);
             }
             LearnerError::Other(message)
         })?;
@@ -318,7 +318,7 @@ impl PyLearner {
                     .unwrap_or_else(PoisonError::into_inner)
                     .push((*payoff, message));
             }
-            None => crate::api::stash_python_error(err),
+            None => crate::errors::stash_python_error(err),
         }
         resume_unwind(Box::new(LearnerFailure))
     }

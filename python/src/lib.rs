@@ -4,16 +4,22 @@
 //! learners and environments. Each area has its own module here and registers its own functions
 //! and classes in [`_crl`].
 
+use crl_adaptive::{Action, State};
 use pyo3::prelude::*;
 
 mod api;
+mod convert;
 mod env;
+mod errors;
 mod learners;
 
 /// The extension module `crl._crl`.
 #[pymodule]
 fn _crl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The vocabularies, as the Rust enums name them and in their order (`crl._vocab`).
+    m.add("ACTIONS", Action::ALL.map(Action::as_str))?;
+    m.add("STATES", State::ALL.map(State::as_str))?;
     api::register(m)?;
     learners::register(m)?;
     env::register(m)?;

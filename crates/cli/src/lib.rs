@@ -30,6 +30,7 @@ use crl::Registry;
 
 pub mod args;
 pub mod commands;
+mod errors;
 pub mod progress;
 pub mod study;
 
@@ -37,119 +38,12 @@ pub mod study;
 pub mod extending {}
 
 pub use args::{Cli, Command, StudyArgs};
+pub use errors::{CliError, say};
 pub use study::StudyEnv;
 
 /// The exit code of a command line that clap cannot parse (`EX_USAGE` of BSD's sysexits), kept
 /// apart from 2, which means an internal error.
 pub const EXIT_USAGE: u8 = 64;
-
-/// Why a command stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum CliError {
-    /// A flag's value is out of its range or malformed.
-    #[error("{0}")]
-    Flag(String),
-    /// The experiment file.
-    #[error(transparent)]
-    Config(Box<crl::ConfigError>),
-    /// The experiment file with the values of `--seed` and `--dyads`.
-    #[error("{0} (with --seed and --dyads)")]
-    CommandLine(Box<crl::ConfigError>),
-    /// A learner or its parameters, located in the experiment file.
-    #[error("{}{at}: {source}", file.display())]
-    Params {
-        /// The experiment file.
-        file: std::path::PathBuf,
-        /// `:LINE:COLUMN` of the key, if found.
-        at: String,
-        /// What is wrong.
-        source: Box<crl::registry::ParamsError>,
-    },
-    /// The agents of a condition could not be built (an unknown learner, say).
-    #[error("{}{at}: condition `{condition}`: {message}", file.display())]
-    Agents {
-        /// The experiment file.
-        file: std::path::PathBuf,
-        /// `:LINE:COLUMN` of the key naming an unregistered model or part, if found.
-        at: String,
-        /// The condition.
-        condition: String,
-        /// The registry's message.
-        message: String,
-    },
-    /// The run refused or failed.
-    #[error(transparent)]
-    Run(Box<crl::RunError>),
-    /// What `run` would refuse, found by `check` in an experiment file.
-    #[error("{}: {source}", file.display())]
-    Check {
-        /// The experiment file.
-        file: std::path::PathBuf,
-        /// What the run would refuse.
-        source: Box<crl::RunError>,
-    },
-    /// The human data.
-    #[error(transparent)]
-    Humans(#[from] crl::humans::HumanDataError),
-    /// A file the command writes.
-    #[error("{}: {source}", path.display())]
-    Write {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The results directory refused or failed (a write, a verify, a merge).
-    #[error(transparent)]
-    Results(#[from] Box<crl::results::ResultsError>),
-    /// The replay page.
-    #[error(transparent)]
-    Replay(#[from] crl::replay::ReplayError),
-    /// A study.
-    #[error(transparent)]
-    Study(Box<crl_studies::StudyError>),
-    /// A write to standard output failed for another reason than a closed pipe (`> /dev/full`).
-    #[error("cannot write to standard output: {0}")]
-    Stdout(std::io::Error),
-    /// Standard output was closed by its reader (a broken pipe): not an error of ours.
-    #[error("standard output was closed by its reader")]
-    Closed,
-}
-
-impl From<crl::ConfigError> for CliError {
-    fn from(e: crl::ConfigError) -> Self {
-        CliError::Config(Box::new(e))
-    }
-}
-
-impl From<crl::results::ResultsError> for CliError {
-    fn from(e: crl::results::ResultsError) -> Self {
-        CliError::Results(Box::new(e))
-    }
-}
-
-impl From<crl::RunError> for CliError {
-    fn from(e: crl::RunError) -> Self {
-        CliError::Run(Box::new(e))
-    }
-}
-
-impl From<crl_studies::StudyError> for CliError {
-    fn from(e: crl_studies::StudyError) -> Self {
-        CliError::Study(Box::new(e))
-    }
-}
-
-/// Write `text` to standard output. A closed pipe is [`CliError::Closed`]; any other failure (a
-/// full disk behind `> FILE`) is a real error, named.
-pub fn say(text: &str) -> Result<(), CliError> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError::Closed),
-        Err(e) => Err(CliError::Stdout(e)),
-    }
-}
 
 /// Install what a binary of the toolkit installs once: `tracing-subscriber` on standard error
 /// (filtered by `RUST_LOG`, default `warn`) and a panic hook that turns an internal error into one

@@ -7,48 +7,9 @@ use crl_body::lanes::{PairLanes, PerceptLanes, WheelLanes};
 
 #[cfg(doc)]
 use crate::ReactiveController;
-use crate::{
-    BehaviourParams, Braitenberg, Inhibition, Response, Tap, Transfer, exp_core, outside_core,
-};
+use crate::{BehaviourParams, Braitenberg, Response, Tap, Transfer, exp_core, outside_core};
 
-/// The inhibition of each lane (`true`: inhibited).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct InhibitionLanes<const W: usize> {
-    /// High-spot seeking is off.
-    pub seek_high: [bool; W],
-    /// Low-spot seeking is off.
-    pub seek_low: [bool; W],
-    /// Collision avoidance is off.
-    pub avoid: [bool; W],
-}
-
-impl<const W: usize> Default for InhibitionLanes<W> {
-    fn default() -> Self {
-        Self {
-            seek_high: [false; W],
-            seek_low: [false; W],
-            avoid: [false; W],
-        }
-    }
-}
-
-impl<const W: usize> InhibitionLanes<W> {
-    /// The inhibition of lane `l`.
-    #[inline(always)]
-    pub fn get(&self, l: usize) -> Inhibition {
-        Inhibition {
-            seek_high: self.seek_high[l],
-            seek_low: self.seek_low[l],
-            avoid: self.avoid[l],
-        }
-    }
-    /// Set the inhibition of lane `l`.
-    pub fn set(&mut self, l: usize, i: Inhibition) {
-        self.seek_high[l] = i.seek_high;
-        self.seek_low[l] = i.seek_low;
-        self.avoid[l] = i.avoid;
-    }
-}
+pub use crate::InhibitionLanes;
 
 /// `g` of both sensors of every lane (`BehaviourParams::g2`, libm's `exp` only for the lanes
 /// outside `fast_exp`'s core).
@@ -167,7 +128,7 @@ impl Braitenberg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Preset, ReactiveController};
+    use crate::{Inhibition, Preset, ReactiveController};
     use crl_body::{Percept, SensorPair};
 
     const W: usize = 8;

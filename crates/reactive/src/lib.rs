@@ -14,7 +14,6 @@
 use crl_body::lanes::{PerceptLanes, WheelLanes};
 use crl_body::{Kind, MAX_KINDS, Percept, Reads, SensorPair, WheelCommand};
 
-use crate::lanes::InhibitionLanes;
 use serde::{Deserialize, Serialize};
 
 pub mod lanes;
@@ -28,6 +27,46 @@ pub struct Inhibition {
     pub seek_low: bool,
     /// Collision avoidance is off (the paper's bridge never sets this).
     pub avoid: bool,
+}
+
+/// The inhibition of each of `W` lanes (`true`: inhibited): [`Inhibition`] in the
+/// structure-of-arrays form of [`lanes`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InhibitionLanes<const W: usize> {
+    /// High-spot seeking is off.
+    pub seek_high: [bool; W],
+    /// Low-spot seeking is off.
+    pub seek_low: [bool; W],
+    /// Collision avoidance is off.
+    pub avoid: [bool; W],
+}
+
+impl<const W: usize> Default for InhibitionLanes<W> {
+    fn default() -> Self {
+        Self {
+            seek_high: [false; W],
+            seek_low: [false; W],
+            avoid: [false; W],
+        }
+    }
+}
+
+impl<const W: usize> InhibitionLanes<W> {
+    /// The inhibition of lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Inhibition {
+        Inhibition {
+            seek_high: self.seek_high[l],
+            seek_low: self.seek_low[l],
+            avoid: self.avoid[l],
+        }
+    }
+    /// Set the inhibition of lane `l`.
+    pub fn set(&mut self, l: usize, i: Inhibition) {
+        self.seek_high[l] = i.seek_high;
+        self.seek_low[l] = i.seek_low;
+        self.avoid[l] = i.avoid;
+    }
 }
 
 /// A within-round sensorimotor controller.

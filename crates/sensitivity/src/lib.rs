@@ -16,6 +16,7 @@
 //! intervals are the same for the same seed.
 
 pub mod design;
+mod error;
 pub mod estimate;
 pub mod figures;
 pub mod functions;
@@ -23,47 +24,12 @@ pub mod sample_file;
 pub mod space;
 
 pub use design::{Design, Layout};
+pub use error::SensitivityError;
 pub use estimate::{MorrisIndex, SobolIndex};
 pub use space::{Factor, Scale, Value};
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-
-/// What can go wrong in a sensitivity analysis.
-#[derive(Debug, thiserror::Error)]
-pub enum SensitivityError {
-    /// A factor is malformed.
-    #[error("factor `{factor}`: {reason}")]
-    Factor {
-        /// The factor.
-        factor: String,
-        /// What is wrong and what is allowed.
-        reason: String,
-    },
-    /// A design cannot be built or does not fit its outputs.
-    #[error("{0}")]
-    Design(String),
-    /// A sample file is malformed.
-    #[error("{file}:{line}{}: {message}", column.map(|c| format!(":{c}")).unwrap_or_default())]
-    SampleFile {
-        /// The file.
-        file: String,
-        /// Its line (1-based).
-        line: usize,
-        /// The column (1-based), where one value is at fault.
-        column: Option<usize>,
-        /// What is wrong and what is allowed.
-        message: String,
-    },
-    /// A figure could not be drawn.
-    #[error("{path}: {message}")]
-    Figure {
-        /// The figure file.
-        path: String,
-        /// What went wrong.
-        message: String,
-    },
-}
 
 /// A sensitivity method and its sizes.
 #[derive(Clone, Copy, Debug, PartialEq)]
