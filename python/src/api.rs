@@ -10,8 +10,9 @@
 
 use std::path::PathBuf;
 
+use crl::PlanOptions;
 use crl_cli::CliError;
-use crl_cli::args::RunArgs;
+use crl_cli::commands::Output;
 use pyo3::prelude::*;
 
 use crate::convert::{Source, to_py_value};
@@ -73,27 +74,25 @@ fn run(
         format.parse().map_err(|e: crl::results::UnknownFormat| {
             raise(py, Kind::Config, format!("format: {e}"))
         })?;
-    let mut args = RunArgs {
-        config: source.name(),
+    let output = Output {
         out,
-        seed,
-        threads,
-        dyads,
-        set,
-        preset,
         force,
-        quiet: true,
         resume,
-        shard: None,
-        batch: 1024,
-        record: Vec::new(),
         format,
+        shard: None,
+        record: Vec::new(),
+        quiet: true,
     };
     let registry = crate::learners::registry();
     detached(py, || {
-        let exp = source.load(args.preset.as_deref(), &args.set)?;
-        args.threads = crate::learners::threads_for(&exp, args.threads);
-        crl_cli::commands::run_loaded(&args, exp, &registry).map(drop)
+        let exp = source.load(preset.as_deref(), &set)?;
+        let options = PlanOptions {
+            seed,
+            dyads,
+            threads: crate::learners::threads_for(&exp, threads),
+            ..PlanOptions::default()
+        };
+        crl_cli::commands::run_planned(&source.name(), exp, options, &output, &registry).map(drop)
     })
 }
 

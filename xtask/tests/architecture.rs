@@ -957,6 +957,32 @@ fn the_python_package_has_no_import_circle() {
 }
 
 #[test]
+fn the_python_bindings_bind_no_command_line_arguments() {
+    // A run from Python is planned (`crl::Plan`) and written (`crl_cli::commands::Output`)
+    // without clap's argument types: the bindings name neither `crl_cli::args` nor clap.
+    let mut read = 0;
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(root().join("python/src")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|e| e == "rs") {
+            read += 1;
+            let code = code_of(&std::fs::read_to_string(&p).unwrap());
+            for bad in ["crl_cli::args", "clap::"] {
+                if code.contains(bad) {
+                    found.push(format!("{}: {bad}", p.display()));
+                }
+            }
+        }
+    }
+    assert!(read >= 5, "the bindings' files are read ({read})");
+    assert!(
+        found.is_empty(),
+        "the bindings bind clap's arguments:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
 fn the_cycle_finder_finds_a_cycle_and_passes_a_tree() {
     let g = |edges: &[(&str, &str)]| {
         let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();

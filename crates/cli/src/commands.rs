@@ -5,7 +5,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crl::{Experiment, Registry, RunOptions, run_experiment};
+use crl::{Experiment, Plan, PlanOptions, Registry, RunOptions, run_experiment};
 
 use crate::args::{CheckArgs, HumansArgs, MergeArgs, ReplayArgs, RunArgs, VerifyArgs};
 use crate::{CliError, say};
@@ -38,65 +38,82 @@ pub fn run_summary(a: &RunArgs, registry: &Registry) -> Result<crl::summary::Sum
     run_loaded(a, exp, registry)
 }
 
-/// [`run_summary`] of an experiment already loaded with `a`'s `--preset` and `--set` (the Python
-/// package loads a dict this way); `a.config` names it in messages.
+/// [`run_summary`] of an experiment already loaded with `a`'s `--preset` and `--set`; `a.config`
+/// names it in messages.
 pub fn run_loaded(
     a: &RunArgs,
-    mut exp: Experiment,
+    exp: Experiment,
     registry: &Registry,
 ) -> Result<crl::summary::Summary, CliError> {
-    let config = &a.config;
-    if let Some(s) = a.seed {
-        exp.experiment.seed = s;
-    }
-    if let Some(d) = a.dyads {
-        if d == 0 {
-            return Err(CliError::Flag("--dyads 0: at least 1 dyad".into()));
-        }
-        exp.set_dyads(d);
-    }
-    // The command-line values keep the file's bounds too.
-    exp.validate(config)
-        .map_err(|e| CliError::CommandLine(Box::new(e)))?;
-    check_learners(&exp, registry, config)?;
-    let mut opts = RunOptions::new(a.out.clone());
-    opts.threads = a.threads;
-    opts.force = a.force;
-    opts.resume = a.resume;
-    opts.format = a.format;
-    if a.batch == 0 {
-        return Err(CliError::Flag(
-            "--batch 0: at least 1 dyad per batch".into(),
-        ));
-    }
-    if u32::try_from(a.batch).is_err() {
-        return Err(CliError::Flag(format!(
-            "--batch {}: at most {} dyads per batch",
-            a.batch,
-            u32::MAX
-        )));
-    }
-    opts.batch = a.batch;
-    if let Some(sh) = &a.shard {
+    let options = PlanOptions {
+        seed: a.seed,
+        dyads: a.dyads,
+        threads: a.threads,
+        batch: a.batch,
+    };
+    let output = Output {
+        out: a.out.clone(),
+        force: a.force,
+        resume: a.resume,
+        format: a.format,
+        shard: a.shard.clone(),
+        record: a.record.clone(),
+        quiet: a.quiet,
+    };
+    run_planned(&a.config, exp, options, &output, registry)
+}
+
+/// Where and how a run writes: the flags of `crl run` that are not its plan's
+/// ([`PlanOptions`]).
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// `--out`: the results directory.
+    pub out: PathBuf,
+    /// `--force`: overwrite existing results.
+    pub force: bool,
+    /// `--resume`: finish the interrupted run in `out` from its checkpoint.
+    pub resume: bool,
+    /// `--format`: the format of the tables.
+    pub format: crl::results::Format,
+    /// `--shard I/N`, as given.
+    pub shard: Option<String>,
+    /// `--record CONDITION:DYAD`, as given.
+    pub record: Vec<String>,
+    /// `--quiet`: no progress bar.
+    pub quiet: bool,
+}
+
+/// Run an experiment already loaded (with its `--preset` and `--set`), planned with `options`
+/// ([`Plan::new`]: every check, once), into `output`; `config` names it in messages. The
+/// command line's `crl run` and the Python package's `crl.run` both come here.
+pub fn run_planned(
+    config: &Path,
+    exp: Experiment,
+    options: PlanOptions,
+    output: &Output,
+    registry: &Registry,
+) -> Result<crl::summary::Summary, CliError> {
+    let plan = Plan::new(exp, registry, config, options)?;
+    let exp = &plan.experiment;
+    let mut opts = RunOptions::new(output.out.clone());
+    opts.threads = plan.threads;
+    opts.batch = plan.batch;
+    opts.force = output.force;
+    opts.resume = output.resume;
+    opts.format = output.format;
+    if let Some(sh) = &output.shard {
         opts.shard = crl::results::Shard::parse(sh).map_err(|e| CliError::Flag(e.to_string()))?;
     }
-    for r in &a.record {
-        opts.record.push(record(r, &exp, config)?);
+    for r in &output.record {
+        opts.record.push(record(r, exp, config)?);
     }
-    if !a.quiet {
+    if !output.quiet {
         opts.progress = Some(crate::progress::terminal_progress("crl run"));
     }
-    if a.threads > crl::config::bounds::MAX_THREADS {
-        return Err(CliError::Flag(format!(
-            "--threads {}: at most {} (0: one per core)",
-            a.threads,
-            crl::config::bounds::MAX_THREADS
-        )));
-    }
-    let out = &a.out;
+    let out = &output.out;
     let was_complete =
-        a.resume && matches!(crl::outdir::state(out), Ok(crl::outdir::State::Complete));
-    let summary = run_experiment(&exp, registry, &opts)?;
+        output.resume && matches!(crl::outdir::state(out), Ok(crl::outdir::State::Complete));
+    let summary = run_experiment(exp, registry, &opts)?;
     if was_complete {
         let _ = writeln!(
             std::io::stderr(),
@@ -225,86 +242,17 @@ pub fn check(a: &CheckArgs, registry: &Registry) -> Result<(), CliError> {
     ))
 }
 
-/// What `crl check` checks in an experiment already loaded (the Python package's `crl.check`);
-/// `config` names it in messages.
+/// What `crl check` checks in an experiment already loaded (the Python package's `crl.check`):
+/// its plan ([`Plan::new`]) and what the run would refuse of its jobs; `config` names it in
+/// messages.
 pub fn check_loaded(exp: &Experiment, config: &Path, registry: &Registry) -> Result<(), CliError> {
-    check_learners(exp, registry, config)?;
-    crl::run::validate_jobs(
-        &crl::plan::jobs_of(exp),
-        exp.human_table().as_deref(),
-        registry,
-    )
-    .map_err(|source| CliError::Check {
-        file: config.to_owned(),
-        source: Box::new(source),
-    })
-}
-
-/// Build one pair of agents per condition with `registry`, so that an unknown learner or a bad
-/// learner parameter is reported against the file (with the key's line and column) before any
-/// work starts; every `[adaptive.params.NAME]` table is checked against the learner's declared
-/// keys, used by a condition or not.
-pub fn check_learners(
-    exp: &Experiment,
-    registry: &Registry,
-    config: &Path,
-) -> Result<(), CliError> {
-    let payoffs = exp
-        .conditions
-        .first()
-        .map(|c| c.payoff)
-        .unwrap_or(crl_game::Payoffs {
-            high: 4.0,
-            low: 1.0,
-        });
-    if let Err(source) =
-        registry.check_params(&exp.adaptive.params, exp.adaptive.actor_critic, payoffs)
-    {
-        let text = std::fs::read(config).unwrap_or_default();
-        let at = crl::config::locate_key(&String::from_utf8_lossy(&text), &source.key())
-            .map(|(l, c)| format!(":{l}:{c}"))
-            .unwrap_or_default();
-        return Err(CliError::Params {
+    let plan = Plan::new(exp.clone(), registry, config, PlanOptions::default())?;
+    crl::run::validate_jobs(&plan.jobs, exp.human_table().as_deref(), registry).map_err(|source| {
+        CliError::Check {
             file: config.to_owned(),
-            at,
             source: Box::new(source),
-        });
-    }
-    for (i, c) in exp.conditions.iter().enumerate() {
-        crl::compose::build_agents(exp, c, registry).map_err(|e| {
-            // An unregistered model or part is located at the key that names it: the
-            // condition's own `reactive`, `bridge` or `launch`, else its `model`.
-            let key = match &e {
-                crl::compose::ComposeError::Part(crl::registry::RegistryError::UnknownPart {
-                    kind,
-                    ..
-                }) => match *kind {
-                    "controller" if c.reactive.is_some() => Some("reactive"),
-                    "bridge" if c.bridge.is_some() => Some("bridge"),
-                    "launch rule" if c.launch.is_some() => Some("launch"),
-                    _ => Some("model"),
-                },
-                _ => None,
-            };
-            let at = key
-                .and_then(|k| {
-                    let text = std::fs::read(config).ok()?;
-                    crl::config::locate(
-                        &String::from_utf8_lossy(&text),
-                        &format!("condition[{i}] ({}).{k}", c.name),
-                    )
-                })
-                .map(|(l, col)| format!(":{l}:{col}"))
-                .unwrap_or_default();
-            CliError::Agents {
-                file: config.to_owned(),
-                at,
-                condition: c.name.clone(),
-                message: e.to_string(),
-            }
-        })?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// A study's command line, `crl TASK FLAGS...` (`task`: paper, ablate, sweep, conventions or

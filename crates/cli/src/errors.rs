@@ -88,6 +88,28 @@ impl From<crl::results::ResultsError> for CliError {
     }
 }
 
+/// A plan's refusals, as the command line has always named them.
+impl From<crl::PlanError> for CliError {
+    fn from(e: crl::PlanError) -> Self {
+        match e {
+            crl::PlanError::Flag { .. } => CliError::Flag(e.to_string()),
+            crl::PlanError::CommandLine(c) => CliError::CommandLine(c),
+            crl::PlanError::Params { file, at, source } => CliError::Params { file, at, source },
+            crl::PlanError::Agents {
+                file,
+                at,
+                condition,
+                message,
+            } => CliError::Agents {
+                file,
+                at,
+                condition,
+                message,
+            },
+        }
+    }
+}
+
 impl From<crl::RunError> for CliError {
     fn from(e: crl::RunError) -> Self {
         CliError::Run(Box::new(e))

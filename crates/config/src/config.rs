@@ -1276,6 +1276,8 @@ pub mod bounds {
     pub const MAX_PAYOFF: f64 = 1.0e6;
     /// Worker threads of a run.
     pub const MAX_THREADS: usize = 1024;
+    /// Dyads in one parallel batch of a run (counted in 32 bits).
+    pub const MAX_BATCH: usize = u32::MAX as usize;
 }
 
 struct Validator<'a> {

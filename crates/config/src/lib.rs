@@ -17,5 +17,5 @@ pub mod registry;
 
 pub use compose::{build_agents, world};
 pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
-pub use plan::{Job, config_hash, jobs_of, resolved_configs};
+pub use plan::{Job, Plan, PlanError, PlanOptions, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
