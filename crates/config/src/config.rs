@@ -1299,6 +1299,8 @@ pub mod bounds {
     pub const MAX_PAYOFF: f64 = 1.0e6;
     /// Worker threads of a run.
     pub const MAX_THREADS: usize = 1024;
+    /// Dyads in one parallel batch of a run (counted in 32 bits).
+    pub const MAX_BATCH: usize = u32::MAX as usize;
     /// The contextual layer's memory sizes and trigger reset (`contextual.ltm_height`,
     /// `contextual.sequence_width`, `contextual.trigger_reset`).
     pub use crl_contextual::{MAX_LTM_HEIGHT, MAX_SEQUENCE_WIDTH, MAX_TRIGGER_RESET};
