@@ -112,7 +112,7 @@ fn kind_of_run(e: &crl::RunError) -> Kind {
     match e {
         crl::RunError::Results(_) => Kind::Results,
         crl::RunError::Learner { .. } | crl::RunError::Params(_) => Kind::Learner,
-        crl::RunError::Threads(_) => Kind::Crl,
+        crl::RunError::Threads(_) | crl::RunError::NonFinite { .. } => Kind::Crl,
     }
 }
 

@@ -203,6 +203,11 @@ pub struct StudyArgs {
     /// Overwrite existing results.
     #[arg(long)]
     pub force: bool,
+    /// Carry on from an interrupted study (killed in its run or in its figures): the run
+    /// resumes from its checkpoint, or is verified if complete, and the figures are made again
+    /// (`sensitivity` and `calibrate` always carry on).
+    #[arg(long)]
+    pub resume: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

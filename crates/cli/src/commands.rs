@@ -111,15 +111,21 @@ pub fn run_planned(
         opts.progress = Some(crate::progress::terminal_progress("crl run"));
     }
     let out = &output.out;
-    let was_complete =
-        output.resume && matches!(crl::outdir::state(out), Ok(crl::outdir::State::Complete));
+    // A complete directory's manifest before the run: if the run leaves it as it was, there
+    // was nothing to resume; if not (--force with another configuration), it was replaced.
+    let before = (output.resume
+        && matches!(crl::outdir::state(out), Ok(crl::outdir::State::Complete)))
+    .then(|| crl::Manifest::read(out).ok().map(|m| m.digest))
+    .flatten();
     let summary = run_experiment(exp, registry, &opts)?;
-    if was_complete {
-        let _ = writeln!(
-            std::io::stderr(),
-            "{}: already complete, with this configuration and seed; nothing to resume (its stored results follow)",
-            out.display()
-        );
+    if let Some(before) = before {
+        let after = crl::Manifest::read(out).ok().map(|m| m.digest);
+        let what = if after.as_deref() == Some(before.as_str()) {
+            "already complete, with this configuration and seed; nothing to resume (its stored results, verified, follow)"
+        } else {
+            "was complete with another configuration, seed, shard, human table or format; --force replaced it with this run's results (they follow)"
+        };
+        let _ = writeln!(std::io::stderr(), "{}: {what}", out.display());
     }
     Ok(summary)
 }
@@ -162,7 +168,7 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
     if let Some(t) = &a.table {
         // The same table again is no overwrite; another one needs --force.
         let same = std::fs::read(t).is_ok_and(|old| old == table_text.as_bytes());
-        crl::outdir::may_write_file(t, a.force || same)?;
+        crl::outdir::may_write_file_beside(t, a.force || same, out)?;
     }
     let (sums, accs) = crl::humans::summarise(&d);
     let mut summary = crl::summary::Summary::new("humans", 0, Vec::new());
@@ -171,6 +177,9 @@ pub fn humans(a: &HumansArgs) -> Result<(), CliError> {
     // Refuses the user's files or existing results without --force, before the table.
     crl::results::write_humans(out, &d, &summary, data, a.force)?;
     if let Some(t) = &a.table {
+        // Checked again now the results are there: a table never replaces one of their files.
+        let same = std::fs::read(t).is_ok_and(|old| old == table_text.as_bytes());
+        crl::outdir::may_write_file(t, a.force || same)?;
         crl::write_all(t, table_text.as_bytes()).map_err(|source| CliError::Write {
             path: t.clone(),
             source,

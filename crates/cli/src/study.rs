@@ -81,6 +81,7 @@ pub fn options(task: &str, c: &StudyArgs, env: &StudyEnv, grid: bool) -> StudyOp
     o.seed = c.seed;
     o.threads = c.threads;
     o.force = c.force;
+    o.resume = c.resume;
     o.preset = c.preset.clone();
     if !grid {
         o.set = c.set.clone();

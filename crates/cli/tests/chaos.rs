@@ -175,3 +175,290 @@ fn killed_at_random_moments_and_resumed_a_run_ends_with_the_same_bytes() {
     );
     let _ = std::fs::remove_dir_all(&reference);
 }
+
+/// The peak resident memory of `c` in KB (VmHWM, read from /proc while it runs: the last value
+/// before it exits is its peak), and whether it succeeded.
+fn peak_rss_kb(c: &mut Command) -> (u64, std::process::ExitStatus) {
+    let mut child = c
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak = 0;
+    loop {
+        if let Ok(s) = std::fs::read_to_string(&status_file)
+            && let Some(kb) = s
+                .lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        {
+            peak = peak.max(kb);
+        }
+        if let Some(st) = child.try_wait().unwrap() {
+            return (peak, st);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_merge_of_ten_shards_of_a_thousand_dyads_stays_in_bounded_memory() {
+    let d = tmp("merge-memory");
+    std::fs::create_dir_all(&d).unwrap();
+    let cfg = d.join("ballistic.toml");
+    std::fs::write(
+        &cfg,
+        "[[condition]]\nname = \"b\"\nmodel = \"td-learning\"\npayoff = { high = 4, low = 1 }\nrounds = 50\ndyads = 10000\n",
+    )
+    .unwrap();
+    let crl = || Command::new(env!("CARGO_BIN_EXE_crl"));
+    let mut shards = Vec::new();
+    let mut run_peak = 0;
+    for i in 1..=10 {
+        let s = d.join(format!("s{i}"));
+        let (kb, st) = peak_rss_kb(crl().args([
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            s.to_str().unwrap(),
+            "--quiet",
+            "--shard",
+            &format!("{i}/10"),
+        ]));
+        assert!(st.success());
+        run_peak = run_peak.max(kb);
+        shards.push(s);
+    }
+    let rounds: u64 = shards
+        .iter()
+        .map(|s| std::fs::metadata(s.join("rounds.csv")).unwrap().len())
+        .sum();
+    let m = d.join("merged");
+    let (merge_peak, st) = peak_rss_kb(
+        crl()
+            .args(["merge", m.to_str().unwrap()])
+            .args(shards.iter().map(|s| s.to_str().unwrap())),
+    );
+    assert!(st.success());
+    eprintln!(
+        "merge of 10 x 1000 dyads ({} MB of rounds.csv): peak {merge_peak} KB; a shard's run: peak {run_peak} KB",
+        rounds / 1_000_000
+    );
+    // Generous: within twice a shard's run (and 64 MB), far below the merged rows' size (the
+    // merge that held the shards took about 7 times rounds.csv).
+    let ceiling = (2 * run_peak).max(64 * 1024);
+    assert!(
+        merge_peak < ceiling,
+        "merge peak {merge_peak} KB over {ceiling} KB ({} MB of rounds.csv)",
+        rounds / 1_000_000
+    );
+    assert!(
+        (merge_peak * 1024) < rounds,
+        "the merge held the rows in memory"
+    );
+    let v = crl()
+        .args(["verify", m.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Where a study stands, from its files: 0 running (a checkpoint), 1 finishing its run (the
+/// commit record or a summary under way), 2 making its figures (the run complete, no
+/// `study.json` yet), 3 done; `None` before its run has a marker.
+fn study_phase(out: &Path, done: &str) -> Option<u32> {
+    if out.join(done).exists() {
+        Some(3)
+    } else if out.join("manifest.json").exists() {
+        Some(2)
+    } else if out.join("manifest.json.part").exists() || out.join("report.md.part").exists() {
+        Some(1)
+    } else if out.join("checkpoint.json").exists() {
+        Some(0)
+    } else {
+        None
+    }
+}
+
+/// Kill `cmd` (with `--resume` where the study takes it) by SIGKILL as soon as it reaches
+/// each phase in turn, then let it finish; returns the kills that landed.
+fn kill_at_every_phase(cmd: &dyn Fn() -> Command, out: &Path, done: &str, phases: &[u32]) -> u32 {
+    let mut kills = 0;
+    for &phase in phases {
+        let mut child = cmd()
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            if study_phase(out, done).is_some_and(|p| p >= phase) || Instant::now() > deadline {
+                break None;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        };
+        match status {
+            None => {
+                child.kill().unwrap();
+                child.wait().unwrap();
+                kills += 1;
+            }
+            Some(s) => {
+                let mut err = String::new();
+                std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+                assert!(s.success(), "a resumed study failed: {err}");
+            }
+        }
+    }
+    let o = cmd().output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    kills
+}
+
+fn experiments() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
+}
+
+#[test]
+fn studies_killed_at_every_phase_resume_to_the_same_bytes() {
+    let crl = || Command::new(env!("CARGO_BIN_EXE_crl"));
+    let study = |task: &str, out: &Path, resume: bool| {
+        let mut c = crl();
+        c.args([
+            task,
+            "--experiments",
+            experiments().to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--dyads",
+            "3",
+            "--threads",
+            "1",
+        ]);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    };
+    let mut total = 0;
+    for (task, files) in [
+        (
+            "sweep",
+            &[
+                "rounds.csv",
+                "summary.json",
+                "report.md",
+                "reliance_by_round.csv",
+                "sweep.svg",
+                "sweep.png",
+                "learning.svg",
+                "learning.png",
+            ][..],
+        ),
+        (
+            "paper",
+            &[
+                "rounds.csv",
+                "summary.json",
+                "report.md",
+                "paper.svg",
+                "paper.png",
+                "topview.svg",
+                "topview.png",
+            ][..],
+        ),
+    ] {
+        let reference = tmp(&format!("study-ref-{task}"));
+        let o = study(task, &reference, false).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = tmp(&format!("study-{task}"));
+        let cmd = || study(task, &out, true);
+        // In its run, in its run's finish, in its figures: each kill resumed by the next start.
+        total += kill_at_every_phase(&cmd, &out, "study.json", &[0, 1, 2]);
+        for f in files {
+            let a = std::fs::read(reference.join(f)).unwrap();
+            let b = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{task}: {f}: {e}"));
+            assert!(a == b, "{task}: {f} differs after the kills");
+        }
+        let v = crl()
+            .args(["verify", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+        let _ = std::fs::remove_dir_all(&out);
+        let _ = std::fs::remove_dir_all(&reference);
+    }
+    // The sensitivity study carries on by itself: killed while its points run and while it
+    // writes its end files, the same command ends with the bytes of an uninterrupted study.
+    let d = tmp("study-sens");
+    std::fs::create_dir_all(&d).unwrap();
+    let spec = d.join("s.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "[study]\nexperiments = [{:?}]\nmethod = \"morris\"\ntrajectories = 2\nlevels = 4\n\n[[factor]]\nkey = \"reactive.avoid.k\"\nrange = [2.0, 8.0]\nscale = \"log\"\n",
+            experiments().join("ablation.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let sens = |out: &Path| {
+        let mut c = crl();
+        c.args([
+            "sensitivity",
+            "--spec",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--dyads",
+            "2",
+            "--threads",
+            "1",
+        ]);
+        c
+    };
+    let reference = d.join("ref");
+    let o = sens(&reference).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = d.join("out");
+    let journals = |out: &Path| {
+        std::fs::read_dir(out.join("runs"))
+            .map(|r| {
+                r.filter(|e| e.as_ref().unwrap().path().join("outputs.json").exists())
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    for stop in [1, 3] {
+        let mut child = sens(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        while journals(&out) < stop && child.try_wait().unwrap().is_none() {
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            total += 1;
+        }
+        child.wait().unwrap();
+    }
+    let o = sens(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["design.csv", "replicates.csv", "indices.csv", "plan.json"] {
+        let a = std::fs::read(reference.join(f)).unwrap();
+        let b = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("sensitivity: {f}: {e}"));
+        assert!(a == b, "sensitivity: {f} differs after the kills");
+    }
+    assert!(total >= 4, "only {total} kills landed");
+    eprintln!("studies: {total} kills, every study resumed to the same bytes");
+    let _ = std::fs::remove_dir_all(&d);
+}

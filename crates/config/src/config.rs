@@ -977,6 +977,21 @@ impl Experiment {
                 "at least one [[condition]] is required",
             );
         }
+        // The name goes into report.md, summary.json and the manifest as it stands: the
+        // characters of a condition name, and '.', so no line, tag or markup can ride in it.
+        let en = &self.experiment.name;
+        if en.is_empty()
+            || en.len() > 200
+            || !en
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_' | '.'))
+        {
+            v.fail(
+                "experiment.name",
+                format!("{en:?}"),
+                "a non-empty name of at most 200 letters, digits, '-', '_' and '.'",
+            );
+        }
         let mut seen = std::collections::BTreeSet::new();
         // Looked up by name, not by a scan per condition (which is quadratic in their number).
         let names: std::collections::BTreeSet<&str> =
@@ -1051,6 +1066,7 @@ impl Experiment {
             }
         }
         self.validate_bounds(&mut v);
+        self.validate_magnitudes(&mut v);
         match v.err {
             Some(e) => Err(e),
             None => Ok(()),
@@ -1192,6 +1208,75 @@ impl Experiment {
         }
     }
 
+    /// Every physical magnitude within [`bounds::MAX_MAGNITUDE`] (and the body's size and
+    /// density above [`bounds::MIN_BODY`]), so that no step can overflow to an infinite or NaN
+    /// position; each value's own sign and range are checked before.
+    fn validate_magnitudes(&self, v: &mut Validator<'_>) {
+        let m = bounds::MAX_MAGNITUDE;
+        let a = &self.arena;
+        let d = &self.body.damped;
+        let i = &self.body.impulse;
+        let mut keys: Vec<(String, f64)> = Vec::new();
+        for (k, p) in [
+            ("arena.top", a.top),
+            ("arena.bottom", a.bottom),
+            ("arena.start_1", a.start_1),
+            ("arena.start_2", a.start_2),
+        ] {
+            keys.push((k.into(), p[0]));
+            keys.push((k.into(), p[1]));
+        }
+        if let WallsSpec::Rect { x, y } = a.walls {
+            keys.extend(x.iter().map(|&w| ("arena.walls.x".into(), w)));
+            keys.extend(y.iter().map(|&w| ("arena.walls.y".into(), w)));
+        }
+        for (k, x) in [
+            ("arena.heading_1_deg", a.heading_1_deg),
+            ("arena.heading_2_deg", a.heading_2_deg),
+            ("arena.body_radius", a.body_radius),
+            ("arena.reach_radius", a.reach_radius),
+            ("arena.tie_radius", a.tie_radius),
+            ("body.k_v", self.body.k_v),
+            ("body.k_w", self.body.k_w),
+            ("sensors.range", self.sensors.range),
+            ("body.damped.density", d.density),
+            ("body.damped.force_gain", d.force_gain),
+            ("body.damped.torque_gain", d.torque_gain),
+            ("body.damped.linear_damping", d.linear_damping),
+            ("body.damped.angular_damping", d.angular_damping),
+            ("body.impulse.friction", i.friction),
+            ("body.impulse.wall_friction", i.wall_friction),
+        ] {
+            keys.push((k.into(), x));
+        }
+        for (k, x) in keys {
+            if x.abs() > m {
+                v.fail(
+                    &k,
+                    num(x),
+                    &format!(
+                        "a number within [-{m:e}, {m:e}]: larger physical values can overflow a step to an infinite or NaN position"
+                    ),
+                );
+            }
+        }
+        for (k, x) in [
+            ("arena.body_radius", a.body_radius),
+            ("body.damped.density", d.density),
+        ] {
+            if x > 0.0 && x < bounds::MIN_BODY {
+                v.fail(
+                    k,
+                    num(x),
+                    &format!(
+                        "at least {:e}: the damped drive divides by the disc's mass and inertia",
+                        bounds::MIN_BODY
+                    ),
+                );
+            }
+        }
+    }
+
     /// The keys of the drive, contact and walls options.
     fn validate_physics(&self, v: &mut Validator<'_>) {
         let d = &self.body.damped;
@@ -1276,6 +1361,14 @@ pub mod bounds {
     pub const MAX_PAYOFF: f64 = 1.0e6;
     /// Worker threads of a run.
     pub const MAX_THREADS: usize = 1024;
+    /// `|x|` of every physical magnitude: a coordinate, a radius, a range, a wall, a drive or
+    /// damping constant, a gain or a friction coefficient. With every factor of a step within
+    /// it (and the gains and payoffs within theirs), a position after the most steps a run may
+    /// take stays far below `f64::MAX`, so the integration stays finite (`docs/model.md`).
+    pub const MAX_MAGNITUDE: f64 = 1.0e6;
+    /// The least body radius and disc density: the damped drive divides by the disc's mass
+    /// `density pi r^2` and inertia `m r^2 / 2`.
+    pub const MIN_BODY: f64 = 1.0e-6;
     /// Dyads in one parallel batch of a run (counted in 32 bits).
     pub const MAX_BATCH: usize = u32::MAX as usize;
 }
@@ -2138,6 +2231,59 @@ dyads = 50
         assert!(err.contains("speed"), "{err}");
         assert!(err.contains("line"), "{err}");
         assert!(err.contains("dt"), "{err}");
+    }
+
+    #[test]
+    fn every_physical_key_is_bounded_where_the_integration_stays_finite() {
+        // The values of issue 28 ran to exit 0 with NaN positions; each is refused at its key.
+        let huge = [
+            "body.k_w=1e308",
+            "body.k_v=1e308",
+            "arena.body_radius=1e308",
+            "arena.reach_radius=1e308",
+            "arena.tie_radius=1e308",
+            "arena.top=[0.0, 1e308]",
+            "arena.start_1=[1e308, 0.0]",
+            "arena.heading_1_deg=1e308",
+            "sensors.range=1e308",
+            "body.damped.density=1e308",
+            "body.damped.force_gain=-1e308",
+            "body.damped.torque_gain=1e308",
+            "body.damped.linear_damping=1e308",
+            "body.damped.angular_damping=1e308",
+            "body.impulse.friction=1e308",
+            "body.impulse.wall_friction=1e308",
+            "arena.body_radius=1e-300",
+            "body.damped.density=1e-300",
+        ];
+        for set in huge {
+            // Refused at the key, or by an earlier bound that names it (`k_v` in the
+            // cruising-step bound of `body.dt`).
+            let key = set.split('=').next().unwrap();
+            let last = key.rsplit('.').next().unwrap();
+            let err = load(MIN, &[set]).unwrap_err().to_string();
+            assert!(err.contains(last), "{set}: {err}");
+        }
+        // The bound itself is allowed.
+        load(MIN, &["body.k_w=1e6"]).unwrap();
+        load(MIN, &["body.damped.density=1e-6"]).unwrap();
+    }
+
+    #[test]
+    fn an_experiment_name_is_a_plain_name() {
+        for bad in [
+            "x\\n\\n<script>alert(1)</script>\\n# forged",
+            "a b",
+            "",
+            "<b>",
+        ] {
+            let text = format!("[experiment]\nname = \"{bad}\"\n{MIN}");
+            let err = load(&text, &[]).unwrap_err().to_string();
+            assert!(err.contains("experiment.name"), "{bad:?}: {err}");
+        }
+        for good in ["paper", "sweep-32_1", "v1.2"] {
+            load(&format!("[experiment]\nname = \"{good}\"\n{MIN}"), &[]).unwrap();
+        }
     }
 
     #[test]

@@ -29,8 +29,8 @@ pub use registry::Registry;
 pub use replay::{ReplayError, write_replay};
 pub use results::schema::RoundRow;
 pub use results::{
-    Checkpoint, Manifest, ResultsError, TrajectoryError, read_trajectory, trajectory_path, verify,
-    write_all,
+    Checkpoint, Manifest, ResultsError, STUDY_MANIFEST, StudyManifest, TrajectoryError,
+    read_trajectory, trajectory_path, verify, write_all,
 };
 pub use run::{ProgressHook, RunError, RunOptions, run_experiment, run_jobs};
 pub use simulate::simulate_one;

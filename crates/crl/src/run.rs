@@ -36,6 +36,36 @@ pub enum RunError {
     /// An `[adaptive.params]` table is wrong.
     #[error(transparent)]
     Params(#[from] crate::registry::ParamsError),
+    /// A body's position stopped being a finite number: the run stops rather than record
+    /// rounds of NaN as timeouts.
+    #[error(
+        "condition `{condition}`, dyad {dyad}, round {round}: a body's position became NaN or infinite, so the round cannot be judged; nothing of this dyad was written. The configuration's bounds (`crl check`) keep the built-in parts finite: a custom controller or learner produced a non-finite value"
+    )]
+    NonFinite {
+        /// The condition.
+        condition: String,
+        /// The dyad.
+        dyad: u32,
+        /// The first round whose state was not finite.
+        round: u32,
+    },
+}
+
+/// Refuse a dyad one of whose rounds ended with a body at NaN or infinity: a cheap check per
+/// round, on the round's record (its end was judged from the bodies' positions).
+pub fn check_finite(condition: &str, d: &DyadRecord) -> Result<(), RunError> {
+    match d
+        .rounds
+        .iter()
+        .find(|r| r.timeout_kind == Some(crl_game::TimeoutKind::NonFinite))
+    {
+        Some(r) => Err(RunError::NonFinite {
+            condition: condition.to_string(),
+            dyad: d.dyad,
+            round: r.round,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Options of a run beyond the experiment file.
@@ -159,7 +189,9 @@ pub fn run_jobs(
                 && m.humans_table == crate::results::absolute(humans)
                 && crate::results::Format::of_listed(m.files.keys()) == opts.format
             {
-                // Nothing to resume: the run finished. Leave it as it is.
+                // Nothing to resume: the run finished. Leave it as it is, but print only what
+                // verifies: the stored files are checked as `crl verify` checks them.
+                crate::results::verify(out)?;
                 return Ok(crate::results::summarize_dir(
                     out, name, seed, jobs, humans,
                 )?);
@@ -391,6 +423,9 @@ fn run_condition(
             .chain(one_by_one)
             .collect();
         results.sort_by_key(|(r, _)| r.dyad);
+        for (d, _) in &results {
+            check_finite(&cond.name, d)?;
+        }
         for (d, rec) in &results {
             w.write_dyad(cond, d, &opts.out)?;
             if let Some(rec) = rec {

@@ -109,6 +109,7 @@ fn both_ways(exp: &Experiment, dyads: u32, rounds: u32) -> Found {
                 match r.timeout_kind {
                     Some(TimeoutKind::Escape) => found.escapes += 1,
                     Some(TimeoutKind::Standoff) => found.standoffs += 1,
+                    Some(TimeoutKind::NonFinite) => panic!("a non-finite round: {r:?}"),
                     None => {}
                 }
             }

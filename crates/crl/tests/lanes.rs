@@ -132,6 +132,7 @@ fn timeout_kinds(exp: &Experiment, dyads: u32, rounds: u32) -> (usize, usize) {
                 match r.timeout_kind {
                     Some(TimeoutKind::Escape) => escapes += 1,
                     Some(TimeoutKind::Standoff) => standoffs += 1,
+                    Some(TimeoutKind::NonFinite) => panic!("{}: non-finite {r:?}", c.name),
                     None => {}
                 }
             }

@@ -397,3 +397,46 @@ fn with_ref_2017_physics_a_round_still_ends_at_a_spot_and_no_body_crosses_the_wa
         assert!(grown.contains(p.position, r), "{p:?}");
     }
 }
+
+/// A controller whose commands are NaN, as a buggy custom controller's might be.
+struct NanWheels;
+
+impl ReactiveController for NanWheels {
+    fn wheels(&self, _: &Percept, _: Inhibition) -> crl_body::WheelCommand {
+        crl_body::WheelCommand {
+            left: f64::NAN,
+            right: 0.0,
+        }
+    }
+}
+
+#[test]
+fn a_run_whose_bodies_leave_the_numbers_stops_with_an_error_naming_the_round() {
+    let mut registry = Registry::builtin();
+    registry.register_controller("nan", |_| Controller::Custom(Box::new(NanWheels)));
+    let text = "[[condition]]\nname = \"c\"\nmodel = \"crl\"\nreactive = \"nan\"\npayoff = { high = 4, low = 1 }\nrounds = 3\ndyads = 2\n";
+    let exp = Experiment::from_str_at(text, Path::new("nan.toml"), &[]).unwrap();
+    let out = std::env::temp_dir().join(format!("crl-model-nan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut opts = crl::RunOptions::new(&out);
+    opts.threads = 1;
+    let e = crl::run_experiment(&exp, &registry, &opts).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(
+            e,
+            crl::RunError::NonFinite {
+                ref condition,
+                dyad: 0,
+                round: 1
+            } if condition == "c"
+        ),
+        "{msg}"
+    );
+    assert!(msg.contains("NaN or infinite"), "{msg}");
+    // Nothing of the dyads was written: the directory is an interrupted run with no rows.
+    assert!(!out.join("manifest.json").exists());
+    let rounds = std::fs::read_to_string(out.join("rounds.csv.part")).unwrap();
+    assert_eq!(rounds.lines().count(), 1, "only the header: {rounds}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -230,6 +230,16 @@ impl Resolution {
         }
     }
 
+    /// A round ended because a body's position is no longer a finite number (a custom
+    /// controller's NaN command, say): a tie marked [`TimeoutKind::NonFinite`], which a run
+    /// refuses to record.
+    pub fn non_finite() -> Self {
+        Self {
+            timeout_kind: Some(TimeoutKind::NonFinite),
+            ..Self::tie(true)
+        }
+    }
+
     /// A round that ran out of time with the bodies at `pos`: a tie (both get 0), its kind
     /// classified by [`TimeoutKind::classify`].
     pub fn timed_out(pos: [DVec2; 2], arena: &Arena, sensor_range: f64) -> Self {
@@ -311,6 +321,9 @@ fn judge_reached(
         [Some(a), None] | [None, Some(a)] => {
             let reacher = if r[0].is_some() { 0 } else { 1 };
             let other = pos[1 - reacher];
+            if !other.is_finite() {
+                return Some(Resolution::non_finite());
+            }
             if other.distance_squared(arena.position(a)) <= arena.tie_radius * arena.tie_radius {
                 Some(Resolution::tie(false))
             } else {
@@ -443,6 +456,9 @@ pub enum TimeoutKind {
     Escape,
     /// Any other timeout: at least one body still senses at least one spot, yet no one reached.
     Standoff,
+    /// A body's position is not a finite number (NaN or infinite): no spot can be reached any
+    /// more. Never written: a run stops with an error naming the round.
+    NonFinite,
 }
 
 impl TimeoutKind {
@@ -454,7 +470,9 @@ impl TimeoutKind {
         let blind = |p: DVec2| {
             (p.distance_squared(arena.top) >= r2) & (p.distance_squared(arena.bottom) >= r2)
         };
-        if blind(pos[0]) & blind(pos[1]) {
+        if !(pos[0].is_finite() && pos[1].is_finite()) {
+            TimeoutKind::NonFinite
+        } else if blind(pos[0]) & blind(pos[1]) {
             TimeoutKind::Escape
         } else {
             TimeoutKind::Standoff
@@ -466,6 +484,7 @@ impl TimeoutKind {
         match self {
             TimeoutKind::Escape => "escape",
             TimeoutKind::Standoff => "standoff",
+            TimeoutKind::NonFinite => "non-finite",
         }
     }
 
@@ -474,6 +493,7 @@ impl TimeoutKind {
         match s {
             "escape" => Some(TimeoutKind::Escape),
             "standoff" => Some(TimeoutKind::Standoff),
+            "non-finite" => Some(TimeoutKind::NonFinite),
             _ => None,
         }
     }
@@ -675,8 +695,17 @@ mod tests {
         assert!(r.timeout && r.is_tie());
         assert_eq!(r.payoffs, [0.0, 0.0]);
         assert_eq!(r.timeout_kind, Some(TimeoutKind::Escape));
-        for t in [TimeoutKind::Escape, TimeoutKind::Standoff] {
+        for t in [
+            TimeoutKind::Escape,
+            TimeoutKind::Standoff,
+            TimeoutKind::NonFinite,
+        ] {
             assert_eq!(TimeoutKind::parse(t.as_str()), Some(t));
+        }
+        // A body at NaN or infinity is neither: the round's state is no longer a number.
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert_eq!(k([(bad, 2.7), (10.0, 2.7)]), TimeoutKind::NonFinite);
+            assert_eq!(k([(0.0, 4.0), (0.0, bad)]), TimeoutKind::NonFinite);
         }
         assert_eq!(TimeoutKind::parse(""), None);
     }
@@ -690,5 +719,23 @@ mod tests {
             .filter(|_| Layout::draw(&a, &mut rng).high_at == Location::Top)
             .count();
         assert!((4800..5200).contains(&tops), "{tops}");
+    }
+
+    #[test]
+    fn a_reach_beside_a_non_finite_body_ends_the_round_as_non_finite() {
+        let a = Arena::default();
+        let p = Payoffs {
+            high: 4.0,
+            low: 1.0,
+        };
+        let layout = Layout::new(&a, Location::Top);
+        for bad in [f64::NAN, f64::INFINITY] {
+            let r = judge([a.top, DVec2::new(bad, 0.0)], &layout, &a, &p).unwrap();
+            assert_eq!(r, Resolution::non_finite());
+            assert!(r.timeout && r.is_tie());
+        }
+        // A finite partner far away: the reacher's spot and payoff, as before.
+        let r = judge([a.top, DVec2::new(30.0, 0.0)], &layout, &a, &p).unwrap();
+        assert_eq!(r.payoffs, [4.0, 1.0]);
     }
 }

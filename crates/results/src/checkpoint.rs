@@ -121,11 +121,17 @@ impl Checkpoint {
                 .get(self.job)
                 .map(|j| (self.next_dyad - shard.range(j.cond.dyads).start) as u64)
                 .unwrap_or(0);
-        // Streamed: the files can be large.
-        let prefix = |i: usize| -> Result<BufReader<std::io::Take<std::fs::File>>, ResultsError> {
+        // Streamed: the files can be large. A journal the checkpoint records as empty may be
+        // missing: a run killed between its first checkpoint and its journals' creation.
+        let prefix = |i: usize| -> Result<BufReader<Box<dyn Read>>, ResultsError> {
             let p = crate::layout::part(dir, CSV_FILES[i]);
-            let f = std::fs::File::open(&p).map_err(io(&p))?;
-            Ok(BufReader::new(f.take(self.lengths[i])))
+            match std::fs::File::open(&p) {
+                Ok(f) => Ok(BufReader::new(Box::new(f.take(self.lengths[i])))),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound && self.lengths[i] == 0 => {
+                    Ok(BufReader::new(Box::new(std::io::empty())))
+                }
+                Err(e) => Err(io(&p)(e)),
+            }
         };
         let lines = |i: usize| -> Result<u64, ResultsError> {
             let p = crate::layout::part(dir, CSV_FILES[i]);

@@ -58,7 +58,7 @@ pub enum ResultsError {
     Resume(String),
     /// The output directory holds an interrupted run, and the command did not ask to resume it.
     #[error(
-        "{0}: holds an interrupted run; to finish it, repeat the `crl run` that made it with --resume added; to start over instead, pass --force"
+        "{0}: holds an interrupted run; to finish it, repeat the command that made it (`crl run`, or the study: `crl paper`, `ablate`, `sweep`, `conventions`) with --resume added; to start over instead, pass --force"
     )]
     Interrupted(PathBuf),
     /// Another process holds the lock of the output directory.

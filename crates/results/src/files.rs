@@ -7,13 +7,49 @@ use sha2::{Digest, Sha256};
 
 use crate::ResultsError;
 
-/// Write a whole file through a temporary (`NAME.part`) and a rename, synced.
+/// Write a whole file through a temporary and a rename, synced. The temporary is created
+/// beside `path` (so the rename is atomic) exclusively, under a name of its own,
+/// `.NAME.PID-N.crl-tmp` (N counts within the process): it can neither be a file of the user's
+/// (`page.part`) nor another writer's temporary (`rounds.csv.part`), and it is removed if the
+/// write fails.
 pub fn write_all(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("part");
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    std::fs::rename(tmp, path)
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    // A file name is at most 255 bytes: the temporary keeps at most 128 of the name's.
+    let mut cut = name.len().min(128);
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let (tmp, mut f) = loop {
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = dir.join(format!(
+            ".{}.{}-{n}{}",
+            &name[..cut],
+            std::process::id(),
+            crate::layout::TEMPORARY_SUFFIX
+        ));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    };
+    let done = f
+        .write_all(bytes)
+        .and_then(|()| f.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
 }
 
 pub(crate) use crl_config::digest::hex;
@@ -47,6 +83,9 @@ pub fn trajectory_names(dir: &Path) -> Result<Vec<String>, ResultsError> {
         for e in std::fs::read_dir(&t).map_err(crate::io(&t))? {
             let e = e.map_err(crate::io(&t))?;
             let f = e.file_name().to_string_lossy().into_owned();
+            if crate::layout::is_write_temporary(&f) {
+                continue;
+            }
             // A copy still under its temporary name (a merge not yet committed) counts as its
             // final name.
             let f = f.strip_suffix(".part").unwrap_or(&f);

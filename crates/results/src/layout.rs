@@ -14,6 +14,17 @@ pub const MANIFEST: &str = "manifest.json";
 pub const PENDING: &str = "manifest.json.part";
 /// Where recorded trajectories go.
 pub const TRAJECTORIES: &str = "trajectories";
+/// A study's manifest of its side files and figures ([`crate::StudyManifest`]), removed with
+/// the run's markers when a directory is cleared.
+pub const STUDY_MANIFEST: &str = "study.json";
+
+/// How every temporary of [`crate::write_all`] ends.
+pub const TEMPORARY_SUFFIX: &str = ".crl-tmp";
+
+/// Whether `name` is a temporary of [`crate::write_all`]: `.NAME.PID-N.crl-tmp`.
+pub fn is_write_temporary(name: &str) -> bool {
+    name.starts_with('.') && name.ends_with(TEMPORARY_SUFFIX)
+}
 
 /// The CSV outputs of a run, in write order.
 pub const CSV_FILES: [&str; 3] = ["rounds.csv", "dyads.csv", "policies.csv"];

@@ -38,8 +38,11 @@ pub(crate) use error::{bad, csv_err, io};
 pub(crate) use files::hex;
 pub use files::{absolute, file_hash, now_unix, trajectory_names, write_all};
 pub use format::{Format, PARQUET_FILES, TABLES, UnknownFormat, rows};
-pub use layout::{CSV_FILES, HUMANS_FILES, KNOWN_OUTPUTS, OUTPUT_FILES, trajectory_path};
-pub use manifest::Manifest;
+pub use layout::{
+    CSV_FILES, HUMANS_FILES, KNOWN_OUTPUTS, OUTPUT_FILES, TEMPORARY_SUFFIX, is_write_temporary,
+    trajectory_path,
+};
+pub use manifest::{Manifest, STUDY_MANIFEST, StudyManifest};
 pub use merge::{merge, merge_as};
 pub use shard::{Shard, ShardParseError};
 pub use summarize::{accumulate, finish, summarize, summarize_dir, write_humans};

@@ -127,6 +127,46 @@ impl Manifest {
         Ok(text.into_bytes())
     }
 
+    /// Read the manifest of a complete directory and check its seal, as `crl verify` does: its
+    /// digest (no field edited) and its configuration hash. What a reader of the directory's
+    /// data checks before it opens a file ([`Manifest::check_file`]).
+    pub fn read_sealed(dir: &Path) -> Result<Self, ResultsError> {
+        let m = Self::read(dir)?;
+        let mp = Self::path(dir);
+        if m.digest != m.compute_digest() {
+            return Err(bad(
+                &mp,
+                "its digest does not match its contents: the manifest was edited or damaged",
+            ));
+        }
+        if m.config_hash != config_hash(&m.resolved_config) {
+            return Err(bad(&mp, "config_hash does not match resolved_config"));
+        }
+        Ok(m)
+    }
+
+    /// Check the file `name` of `dir` (a manifest name: `rounds.csv`, `trajectories/NAME`)
+    /// against the manifest: listed, present, and of the listed SHA-256; with `crl verify`'s
+    /// messages.
+    pub fn check_file(&self, dir: &Path, name: &str) -> Result<(), ResultsError> {
+        let p = dir.join(name);
+        let Some(want) = self.files.get(name) else {
+            return Err(bad(&p, "is not in the manifest (left from another run?)"));
+        };
+        if !p.exists() {
+            return Err(bad(&p, "listed in the manifest but missing"));
+        }
+        let got = file_hash(&p)?;
+        if &got != want {
+            return Err(ResultsError::HashMismatch {
+                path: p,
+                got,
+                want: want.clone(),
+            });
+        }
+        Ok(())
+    }
+
     /// Read the manifest of a complete directory.
     pub fn read(dir: &Path) -> Result<Self, ResultsError> {
         let p = Self::path(dir);
@@ -170,5 +210,113 @@ impl Manifest {
             all.validate(&p).map_err(|e| bad(&p, e.to_string()))?;
         }
         Ok(jobs)
+    }
+}
+
+/// The file of a [`StudyManifest`] in a study's results directory.
+pub use crate::layout::STUDY_MANIFEST;
+
+/// `study.json`: the files a study wrote beside its run's results (side tables such as
+/// `grid.csv` or `reliance_by_round.csv`, its figures), with the SHA-256 of each, tied to the
+/// run by its manifest's digest and sealed by a digest of its own. Written last, after every
+/// figure; `crl verify` checks it whenever it is present.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyManifest {
+    /// The study (`paper`, `ablate`, `sweep`, `conventions`).
+    pub study: String,
+    /// The digest of the run's `manifest.json` the files were made from.
+    pub run_manifest: String,
+    /// SHA-256 of each file by name.
+    pub files: BTreeMap<String, String>,
+    /// SHA-256 of every other field (as JSON with `digest` empty).
+    #[serde(default)]
+    pub digest: String,
+}
+
+impl StudyManifest {
+    /// Path in a results directory.
+    pub fn path(dir: &Path) -> PathBuf {
+        dir.join(STUDY_MANIFEST)
+    }
+
+    fn compute_digest(&self) -> String {
+        let mut c = self.clone();
+        c.digest.clear();
+        hex(&Sha256::digest(serde_json::to_vec(&c).unwrap_or_default()))
+    }
+
+    /// Write `study.json` into `dir` (a complete results directory) listing `files`, each
+    /// hashed as it is now.
+    pub fn write(dir: &Path, study: &str, files: &[String]) -> Result<Self, ResultsError> {
+        let run = Manifest::read_sealed(dir)?;
+        let mut listed = BTreeMap::new();
+        for name in files {
+            listed.insert(name.clone(), file_hash(&dir.join(name))?);
+        }
+        let mut m = Self {
+            study: study.into(),
+            run_manifest: run.digest,
+            files: listed,
+            digest: String::new(),
+        };
+        m.digest = m.compute_digest();
+        let p = Self::path(dir);
+        let mut text = serde_json::to_string_pretty(&m).map_err(|e| bad(&p, e.to_string()))?;
+        text.push('\n');
+        super::write_all(&p, text.as_bytes()).map_err(io(&p))?;
+        Ok(m)
+    }
+
+    /// Check `dir`'s `study.json`, if any, against the run's manifest `run` and every file it
+    /// lists; returns the files checked (none without a `study.json`).
+    pub fn verify(dir: &Path, run: &Manifest) -> Result<Vec<String>, ResultsError> {
+        let p = Self::path(dir);
+        if !p.exists() {
+            return Ok(Vec::new());
+        }
+        let text = std::fs::read_to_string(&p).map_err(io(&p))?;
+        let m: Self = serde_json::from_str(&text)
+            .map_err(|e| bad(&p, format!("not a study manifest: {e}")))?;
+        if m.digest != m.compute_digest() {
+            return Err(bad(
+                &p,
+                "its digest does not match its contents: the study manifest was edited or damaged",
+            ));
+        }
+        if m.run_manifest != run.digest {
+            return Err(bad(
+                &p,
+                "made from another run than this directory's manifest.json (left from an earlier study?)",
+            ));
+        }
+        let mut checked = Vec::new();
+        for (name, want) in &m.files {
+            let f = dir.join(name);
+            let plain = !name.is_empty()
+                && !name.contains('/')
+                && !name.contains('\\')
+                && name != ".."
+                && !run.files.contains_key(name);
+            if !plain {
+                return Err(bad(
+                    &p,
+                    format!("lists `{name}`, which is not a file a study writes"),
+                ));
+            }
+            if !f.exists() {
+                return Err(bad(&f, "listed in the study manifest but missing"));
+            }
+            let got = file_hash(&f)?;
+            if &got != want {
+                return Err(ResultsError::HashMismatch {
+                    path: f,
+                    got,
+                    want: want.clone(),
+                });
+            }
+            checked.push(name.clone());
+        }
+        checked.push(STUDY_MANIFEST.into());
+        Ok(checked)
     }
 }

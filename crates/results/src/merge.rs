@@ -38,7 +38,9 @@ impl OfCondition for PolicyRow<'_> {
 
 /// Merge table `stem` of the shards (in shard order, each in its own format) into `out` as the
 /// CSV journal `stem.csv.part`, read and written in its schema type `T`: each shard's file is
-/// ordered by job, then dyad, so every job's rows are taken shard by shard.
+/// ordered by job, then dyad, so every job's rows are taken shard by shard. Streamed: one
+/// reader per shard is open at once and one row of each is held, so memory does not grow with
+/// the shards' size.
 fn merge_file<T: OfCondition + 'static>(
     out: &Path,
     shards: &[(&PathBuf, Format)],
@@ -47,7 +49,8 @@ fn merge_file<T: OfCondition + 'static>(
 ) -> Result<(), ResultsError> {
     let target = crate::layout::part(out, &Format::Csv.file(stem));
     let want = header::<T>();
-    let mut per_shard: Vec<BTreeMap<String, Vec<T>>> = Vec::new();
+    // Per shard: its file, its rows, and the next row not yet written.
+    let mut readers: Vec<(PathBuf, super::format::Rows<T>, Option<T>)> = Vec::new();
     for (dir, format) in shards {
         let p = dir.join(format.file(stem));
         if *format == Format::Csv {
@@ -59,14 +62,9 @@ fn merge_file<T: OfCondition + 'static>(
                 return Err(bad(&p, "its header is not the header crl writes"));
             }
         }
-        let mut rows: BTreeMap<String, Vec<T>> = BTreeMap::new();
-        for row in crate::rows::<T>(&p)? {
-            let row = row?;
-            rows.entry(row.condition().to_string())
-                .or_default()
-                .push(row);
-        }
-        per_shard.push(rows);
+        let mut rows = super::rows::<T>(&p)?;
+        let next = rows.next().transpose()?;
+        readers.push((p, rows, next));
     }
     let mut file = std::io::BufWriter::new(std::fs::File::create(&target).map_err(io(&target))?);
     // The header even when no shard has a row.
@@ -75,11 +73,22 @@ fn merge_file<T: OfCondition + 'static>(
         .has_headers(false)
         .from_writer(file);
     for j in jobs {
-        for rows in &per_shard {
-            for row in rows.get(&j.cond.name).into_iter().flatten() {
-                w.serialize(row).map_err(csv_err(&target))?;
+        for (_, rows, next) in &mut readers {
+            while let Some(row) = next.take_if(|r| r.condition() == j.cond.name) {
+                w.serialize(&row).map_err(csv_err(&target))?;
+                *next = rows.next().transpose()?;
             }
         }
+    }
+    // Every row belongs to a job, in the jobs' order (verified with each shard).
+    if let Some((p, _, Some(row))) = readers.iter().find(|(_, _, n)| n.is_some()) {
+        return Err(bad(
+            p,
+            format!(
+                "a row of condition `{}` out of the configuration's order",
+                row.condition()
+            ),
+        ));
     }
     let f = w
         .into_inner()
@@ -109,6 +118,36 @@ pub fn merge_as(
 ) -> Result<Summary, ResultsError> {
     if shards.is_empty() {
         return Err(bad(out, "no shard directories given"));
+    }
+    if let Ok(o) = std::fs::canonicalize(out) {
+        for d in shards {
+            if std::fs::canonicalize(d).is_ok_and(|s| s == o) {
+                return Err(bad(
+                    out,
+                    "is one of the shards; merge into another directory",
+                ));
+            }
+        }
+    }
+    // Each shard's lock, held while it is read: no writer can start in a shard under the merge,
+    // and a shard a writer holds is refused. A shard on a read-only file system has no writer.
+    let mut locks = Vec::new();
+    let mut locked = std::collections::BTreeSet::new();
+    for d in shards {
+        // A shard named twice is locked once (and refused below as given twice).
+        let canonical = std::fs::canonicalize(d).unwrap_or_else(|_| d.clone());
+        if d.is_dir() && locked.insert(canonical) {
+            match crate::outdir::lock(d) {
+                Ok(l) => locks.push(l),
+                Err(ResultsError::Io { source, .. })
+                    if matches!(
+                        source.kind(),
+                        std::io::ErrorKind::PermissionDenied
+                            | std::io::ErrorKind::ReadOnlyFilesystem
+                    ) => {}
+                Err(e) => return Err(e),
+            }
+        }
     }
     let mut manifests = Vec::new();
     for d in shards {
@@ -160,16 +199,6 @@ pub fn merge_as(
         .collect();
     if !missing.is_empty() {
         return Err(bad(out, format!("missing shard(s) {}", missing.join(", "))));
-    }
-    if let Ok(o) = std::fs::canonicalize(out) {
-        for d in shards {
-            if std::fs::canonicalize(d).is_ok_and(|s| s == o) {
-                return Err(bad(
-                    out,
-                    "is one of the shards; merge into another directory",
-                ));
-            }
-        }
     }
     let (_lock, _) = crate::outdir::open(
         out,

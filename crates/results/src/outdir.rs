@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use crate::error::ResultsError;
 use crate::layout::{CSV_FILES, KNOWN_OUTPUTS};
 
-pub use crate::layout::{CHECKPOINT, LOCK, MANIFEST, PENDING, TRAJECTORIES, part};
+pub use crate::layout::{CHECKPOINT, LOCK, MANIFEST, PENDING, STUDY_MANIFEST, TRAJECTORIES, part};
 
 /// The state of a results directory.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -46,7 +46,11 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
 /// Names that only a crl writer leaves behind as temporaries: `NAME.part` of an output, of the
 /// checkpoint or of the manifest, and the temporaries of [`crate::write_all`].
 fn is_our_temporary(name: &str) -> bool {
-    if name == LOCK || name == PENDING || name == "manifest.json.tmp" {
+    if name == LOCK
+        || name == PENDING
+        || name == "manifest.json.tmp"
+        || crate::layout::is_write_temporary(name)
+    {
         return true;
     }
     KNOWN_OUTPUTS
@@ -66,7 +70,9 @@ fn only_temporaries(t: &Path) -> Result<bool, ResultsError> {
     }
     for e in std::fs::read_dir(t).map_err(io(t))? {
         let name = e.map_err(io(t))?.file_name().to_string_lossy().into_owned();
-        if !(name.contains("-dyad") && name.ends_with(".csv.part")) {
+        let temporary = (name.contains("-dyad") && name.ends_with(".csv.part"))
+            || crate::layout::is_write_temporary(&name);
+        if !temporary {
             return Ok(false);
         }
     }
@@ -134,6 +140,74 @@ pub fn lock(dir: &Path) -> Result<Lock, ResultsError> {
     }
 }
 
+/// Whether `p` is a symbolic link (not followed).
+fn is_link(p: &Path) -> bool {
+    std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink())
+}
+
+/// Whether `name` is a name crl writes, removes or locks in a results directory.
+fn is_ours(name: &str) -> bool {
+    is_our_temporary(name)
+        || KNOWN_OUTPUTS.contains(&name)
+        || name == CHECKPOINT
+        || name == MANIFEST
+        || name == TRAJECTORIES
+        || name == STUDY_MANIFEST
+}
+
+/// The entries of `dir` under a name of ours that are symbolic links (and the links among a
+/// real `trajectories/` folder's files): crl never writes, truncates or deletes through one.
+pub fn links(dir: &Path) -> Result<Vec<String>, ResultsError> {
+    let mut out = Vec::new();
+    if !dir.is_dir() {
+        return Ok(out);
+    }
+    for e in std::fs::read_dir(dir).map_err(io(dir))? {
+        let e = e.map_err(io(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if is_ours(&name) && is_link(&e.path()) {
+            out.push(name);
+        }
+    }
+    let t = dir.join(TRAJECTORIES);
+    if t.is_dir() && !is_link(&t) {
+        for e in std::fs::read_dir(&t).map_err(io(&t))? {
+            let e = e.map_err(io(&t))?;
+            if is_link(&e.path()) {
+                out.push(format!(
+                    "{TRAJECTORIES}/{}",
+                    e.file_name().to_string_lossy()
+                ));
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Refuse the symbolic links of [`links`], or with `remove` delete them as links (their
+/// targets are left alone).
+fn no_links(dir: &Path, remove: bool) -> Result<(), ResultsError> {
+    let found = links(dir)?;
+    if found.is_empty() {
+        return Ok(());
+    }
+    if !remove {
+        return Err(ResultsError::Invalid {
+            path: dir.to_owned(),
+            message: format!(
+                "holds symbolic links under names crl writes ({}); crl never writes or deletes through a link: remove them, or pass --force to remove the links (their targets are left alone)",
+                found.join(", ")
+            ),
+        });
+    }
+    for name in found {
+        let p = dir.join(&name);
+        std::fs::remove_file(&p).map_err(io(&p))?;
+    }
+    sync_dir(dir)
+}
+
 /// What a command means to do with a directory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Intent {
@@ -162,6 +236,9 @@ fn refuse(dir: &Path, st: &State, intent: Intent) -> Result<(), ResultsError> {
 /// files, results or an interrupted run that `intent` does not allow to touch; then takes the
 /// lock, rolls an interrupted finish forward, and returns the lock and the state under it.
 pub fn open(dir: &Path, intent: Intent) -> Result<(Lock, State), ResultsError> {
+    // A link under one of our names would carry a write or a delete out of the directory;
+    // --force (starting over) removes the links themselves.
+    no_links(dir, intent.force && !intent.resume)?;
     // Where a lock file exists, a live writer is reported as such before anything else.
     let lock = if dir.join(LOCK).exists() {
         lock(dir)?
@@ -196,9 +273,9 @@ pub fn clear(dir: &Path) -> Result<(), ResultsError> {
     }
     // The markers of completion first: killed halfway, the directory never looks complete with
     // some of its files gone (what is left is refused until cleared again with --force).
-    for m in [MANIFEST, PENDING] {
+    for m in [STUDY_MANIFEST, MANIFEST, PENDING] {
         let p = dir.join(m);
-        if p.exists() {
+        if p.exists() || is_link(&p) {
             std::fs::remove_file(&p).map_err(io(&p))?;
         }
     }
@@ -210,17 +287,26 @@ pub fn clear(dir: &Path) -> Result<(), ResultsError> {
             || KNOWN_OUTPUTS.contains(&name.as_str())
             || name == CHECKPOINT
             || name == MANIFEST;
-        if ours {
+        // A link is removed as a link (`remove_file` never follows one); a folder of the
+        // user's under one of our names is left alone.
+        if ours && !e.file_type().map_err(io(dir))?.is_dir() {
             let p = e.path();
             std::fs::remove_file(&p).map_err(io(&p))?;
         }
     }
     let t = dir.join(TRAJECTORIES);
-    if t.is_dir() {
+    if is_link(&t) {
+        // Never into the folder a link names: the link goes, its target stays as it is.
+        std::fs::remove_file(&t).map_err(io(&t))?;
+    } else if t.is_dir() {
         for e in std::fs::read_dir(&t).map_err(io(&t))? {
-            let p = e.map_err(io(&t))?.path();
-            let name = p.file_name().unwrap_or_default().to_string_lossy();
-            if name.contains("-dyad") && (name.ends_with(".csv") || name.ends_with(".part")) {
+            let e = e.map_err(io(&t))?;
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            let ours = (name.contains("-dyad")
+                && (name.ends_with(".csv") || name.ends_with(".part")))
+                || crate::layout::is_write_temporary(&name);
+            if ours && !e.file_type().map_err(io(&t))?.is_dir() {
                 std::fs::remove_file(&p).map_err(io(&p))?;
             }
         }
@@ -270,6 +356,56 @@ pub fn may_write_file(path: &Path, force: bool) -> Result<(), ResultsError> {
     }
     if path.exists() && !force {
         return Err(refuse("exists; pass --force to overwrite it".into()));
+    }
+    Ok(())
+}
+
+/// A path as absolute as can be known: canonical where it exists, else its existing parent's
+/// canonical form joined with its name (so `out/x` compares equal before `out` is made).
+fn resolved(p: &Path) -> PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    match (p.parent(), p.file_name()) {
+        (Some(parent), Some(name)) => {
+            let parent = if parent.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                parent
+            };
+            resolved(parent).join(name)
+        }
+        _ => std::path::absolute(p).unwrap_or_else(|_| p.to_owned()),
+    }
+}
+
+/// [`may_write_file`] for a single file written beside the results `results` a command is
+/// about to write: also never one of the names those results will have, though the directory
+/// does not hold them yet (`crl humans --out hx --table hx/dyads.csv`).
+pub fn may_write_file_beside(path: &Path, force: bool, results: &Path) -> Result<(), ResultsError> {
+    may_write_file(path, force)?;
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned();
+    let inside = resolved(&parent) == resolved(results);
+    let under_trajectories = parent.file_name().is_some_and(|n| n == TRAJECTORIES)
+        && parent
+            .parent()
+            .is_some_and(|p| resolved(p) == resolved(results));
+    if (inside && is_ours(&name)) || under_trajectories {
+        return Err(ResultsError::Io {
+            path: path.to_owned(),
+            source: std::io::Error::other(format!(
+                "is a file of the results this command writes into {}; write elsewhere",
+                results.display()
+            )),
+        });
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `crl replay`: one self-contained HTML page that replays a recorded dyad in any browser, with
 //! no server and no network (data, script and styles inline; a Content-Security-Policy forbids
-//! every external request).
+//! every external request and allows only the page's own script and style, by their SHA-256, so
+//! no injected handler or tag could run).
 //!
 //! The trajectories come from `trajectories/CONDITION-dyadK.csv` (recorded by `crl run --record
 //! CONDITION:K` or `cargo xtask conventions`), the round facts from `rounds.csv`, the condition's
@@ -13,8 +14,102 @@ use serde::Serialize;
 use crate::schema::RoundRow;
 use crate::{ResultsError, TrajectoryError, read_trajectory, trajectory_path};
 
-/// The page template; `__TITLE__` and `__DATA__` are filled in.
+/// The page template; `__CSP__`, `__TITLE__` and `__DATA__` are filled in, once, by [`fill`].
 const TEMPLATE: &str = include_str!("replay.html");
+
+/// The placeholders of [`TEMPLATE`].
+const FIELDS: [&str; 3] = ["__CSP__", "__TITLE__", "__DATA__"];
+
+/// Fill the template's placeholders in one pass over the template: a value is never scanned for
+/// placeholders again (a condition named `__DATA__` stays a name). `values` are in
+/// [`FIELDS`] order, each already escaped for where it goes.
+fn fill(template: &str, values: [&str; 3]) -> String {
+    let mut out =
+        String::with_capacity(template.len() + values.iter().map(|v| v.len()).sum::<usize>());
+    let mut rest = template;
+    loop {
+        let next = FIELDS
+            .iter()
+            .enumerate()
+            .filter_map(|(i, f)| rest.find(f).map(|at| (at, i)))
+            .min();
+        let Some((at, i)) = next else {
+            out.push_str(rest);
+            return out;
+        };
+        out.push_str(&rest[..at]);
+        out.push_str(values[i]);
+        rest = &rest[at + FIELDS[i].len()..];
+    }
+}
+
+/// Text for an HTML element's content or a quoted attribute value.
+fn escape_html(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// JSON for the inside of a `<script type="application/json">` element: `<`, `>` and `&` only
+/// occur inside JSON strings, where their `\u` escapes mean the same characters, so no `</script>`
+/// or `<!--` can end or change the element.
+fn escape_script_json(json: &str) -> String {
+    json.replace('<', "\\u003c")
+        .replace('>', "\\u003e")
+        .replace('&', "\\u0026")
+}
+
+/// Standard base64 (RFC 4648, padded), for the CSP's hashes.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// The text of the first element `<open>...</close>` of `page`.
+fn element<'a>(page: &'a str, open: &str, close: &str) -> &'a str {
+    page.split_once(open)
+        .and_then(|(_, rest)| rest.split_once(close))
+        .map(|(inside, _)| inside)
+        .unwrap_or("")
+}
+
+/// The page's Content-Security-Policy: nothing external, and only the template's own inline
+/// script and style, named by their SHA-256 (no `'unsafe-inline'`).
+fn csp() -> String {
+    use sha2::{Digest, Sha256};
+    let script = element(TEMPLATE, "<script>", "</script>");
+    let style = element(TEMPLATE, "<style>", "</style>");
+    format!(
+        "default-src 'none'; script-src 'sha256-{}'; style-src 'sha256-{}'; img-src data:",
+        base64(&Sha256::digest(script.as_bytes())),
+        base64(&Sha256::digest(style.as_bytes()))
+    )
+}
 
 #[derive(Serialize)]
 struct Arena {
@@ -163,7 +258,7 @@ pub fn write_replay(
     }
     // The trajectory must be the one this directory's manifest lists: a file left by another
     // run (or an edited one) is refused rather than mixed with these rounds.
-    let m = crate::Manifest::read(results)?;
+    let m = crate::Manifest::read_sealed(results)?;
     let key = format!(
         "{}/{}",
         crate::layout::TRAJECTORIES,
@@ -181,6 +276,10 @@ pub fn write_replay(
     if &got != want {
         return Err(ReplayError::HashMismatch(traj));
     }
+    // The other files the page is made of, as `crl verify` checks them.
+    let format = crate::Format::of_listed(m.files.keys());
+    m.check_file(results, &format.file("rounds"))?;
+    m.check_file(results, "summary.json")?;
     let t = read_trajectory(&traj)?;
     let arena = Arena {
         top: t.top,
@@ -191,7 +290,6 @@ pub fn write_replay(
     };
     let dt = t.dt;
     // The rounds table in the format the manifest lists (CSV or Parquet).
-    let format = crate::Format::of_listed(m.files.keys());
     let rounds_csv = results.join(format.file("rounds"));
     let mut rounds: Vec<RoundOut> = Vec::new();
     for row in crate::rows::<RoundRow>(&rounds_csv)? {
@@ -254,16 +352,96 @@ pub fn write_replay(
         arena,
         rounds,
     };
-    // `</` cannot appear inside a script element.
-    let json = serde_json::to_string(&data)
-        .map_err(|e| mismatch(out, e.to_string()))?
-        .replace("</", "<\\/");
-    let title = format!("{condition}, dyad {dyad}");
-    let page = TEMPLATE
-        .replace("__TITLE__", &title)
-        .replace("__DATA__", &json);
+    let json = serde_json::to_string(&data).map_err(|e| mismatch(out, e.to_string()))?;
+    let title = escape_html(&format!("{condition}, dyad {dyad}"));
+    let page = fill(TEMPLATE, [&csp(), &title, &escape_script_json(&json)]);
     crate::write_all(out, page.as_bytes()).map_err(|source| ReplayError::Write {
         path: out.to_owned(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_template_is_filled_once_so_a_value_is_never_a_placeholder() {
+        let page = fill(
+            "<t>__TITLE__</t><h>__TITLE__</h><d>__DATA__</d>",
+            ["", "__DATA__", "{}"],
+        );
+        assert_eq!(page, "<t>__DATA__</t><h>__DATA__</h><d>{}</d>");
+        // Every placeholder of the template is filled, each where it stands.
+        let page = fill(TEMPLATE, ["C", "T", "D"]);
+        for f in FIELDS {
+            assert!(!page.contains(f), "{f} left in the page");
+        }
+        assert!(page.contains("content=\"C\""));
+        assert!(page.contains("<title>crl replay — T</title>"));
+        assert!(page.contains("<h1>T</h1>"));
+        assert!(page.contains("type=\"application/json\">D</script>"));
+    }
+
+    #[test]
+    fn fields_are_escaped_for_where_they_go() {
+        let name = "<img src=x onerror=alert(1)> & \"q\" 'a'";
+        assert_eq!(
+            escape_html(name),
+            "&lt;img src=x onerror=alert(1)&gt; &amp; &quot;q&quot; &#39;a&#39;"
+        );
+        let json = serde_json::to_string(
+            &serde_json::json!({ "model": "</script><script>alert(1)</script><!--" }),
+        )
+        .unwrap();
+        let inside = escape_script_json(&json);
+        assert!(!inside.contains('<') && !inside.contains('>'), "{inside}");
+        // The escapes are JSON: the page's script reads the same string back.
+        let back: serde_json::Value = serde_json::from_str(&inside).unwrap();
+        assert_eq!(back["model"], "</script><script>alert(1)</script><!--");
+    }
+
+    #[test]
+    fn base64_is_rfc_4648() {
+        for (plain, b64) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(plain.as_bytes()), b64);
+        }
+    }
+
+    #[test]
+    fn the_policy_allows_only_the_pages_own_script_and_style() {
+        use sha2::{Digest, Sha256};
+        let p = csp();
+        assert!(!p.contains("unsafe"), "{p}");
+        let page = fill(TEMPLATE, [&p, "t", "{}"]);
+        // The one executable script and the one style element of the page, hashed as a browser
+        // hashes them; no inline handler or style attribute is left (they would be blocked).
+        let script = element(&page, "<script>", "</script>");
+        let style = element(&page, "<style>", "</style>");
+        assert!(script.contains("JSON.parse") && style.contains("body {"));
+        for (kind, text) in [("script-src", script), ("style-src", style)] {
+            let want = format!(
+                "{kind} 'sha256-{}'",
+                base64(&Sha256::digest(text.as_bytes()))
+            );
+            assert!(p.contains(&want), "{want} not in {p}");
+        }
+        assert_eq!(
+            page.matches("<script").count(),
+            2,
+            "the data and the script"
+        );
+        assert_eq!(page.matches("<style").count(), 1);
+        for attr in [" style=\"", " onclick=", " onload=", " onerror="] {
+            assert!(!page.contains(attr), "{attr} in the page");
+        }
+    }
 }

@@ -61,6 +61,18 @@ fn pv(p: f64) -> String {
     }
 }
 
+/// A test statistic as the report writes it: a test without a statistic says why (every group of
+/// one value: `n too small`; else every value tied).
+fn stat(x: f64, n: &[usize], decimals: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.decimals$}")
+    } else if n.iter().all(|&k| k < 2) {
+        "– (n too small)".to_string()
+    } else {
+        "– (all values tied)".to_string()
+    }
+}
+
 /// Cliff's delta and its interval as the report writes them.
 fn delta(d: &CliffsDelta) -> String {
     if d.estimate.is_nan() {
@@ -447,12 +459,12 @@ impl Summary {
                 };
                 let (a, b) = (get(&key.0), get(&key.1));
                 s += &format!(
-                    "| {} | {} | {} | {} | {:.1} | {} | {} | {} |\n",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
                     u.metric.label(),
                     u.sample.as_str(),
                     a.map(|m| ms(&m)).unwrap_or_default(),
                     b.map(|m| ms(&m)).unwrap_or_default(),
-                    u.statistic,
+                    stat(u.statistic, &u.n, 1),
                     pv(u.p),
                     u.cliffs_delta
                         .map(|d| delta(&d))
@@ -471,11 +483,11 @@ impl Summary {
             s += "| groups | metric | sample | H | p |\n|---|---|---|---|---|\n";
             for t in kw {
                 s += &format!(
-                    "| {} | {} | {} | {:.3} | {} |\n",
+                    "| {} | {} | {} | {} | {} |\n",
                     t.groups.join(", "),
                     t.metric.label(),
                     t.sample.as_str(),
-                    t.statistic,
+                    stat(t.statistic, &t.n, 3),
                     pv(t.p)
                 );
             }

@@ -3,9 +3,9 @@
 use std::io::{BufReader, Read};
 use std::path::Path;
 
-use crate::schema::{DyadRow, PolicyRow, RoundRow};
-use crate::{
-    CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, bad, config_hash, file_hash, io, rows,
+use super::schema::{DyadRow, PolicyRow, RoundRow};
+use super::{
+    CSV_FILES, Format, HUMANS_FILES, Manifest, ResultsError, bad, file_hash, io, rows,
     trajectory_names,
 };
 
@@ -15,17 +15,8 @@ use crate::{
 /// the configuration, every dyad of the manifest's shard exactly once and in order with its
 /// seed, and each dyad's rounds and policies. Returns the files checked.
 pub fn verify(dir: &Path) -> Result<Vec<String>, ResultsError> {
-    let m = Manifest::read(dir)?;
+    let m = Manifest::read_sealed(dir)?;
     let mp = Manifest::path(dir);
-    if m.digest != m.compute_digest() {
-        return Err(bad(
-            &mp,
-            "its digest does not match its contents: the manifest was edited or damaged",
-        ));
-    }
-    if m.config_hash != config_hash(&m.resolved_config) {
-        return Err(bad(&mp, "config_hash does not match resolved_config"));
-    }
     // A run's outputs in the format of its tables (the manifest lists `rounds.parquet` or
     // `rounds.csv`; a listed file of the other format is refused below as not an output).
     let format = Format::of_listed(m.files.keys());
@@ -79,6 +70,8 @@ pub fn verify(dir: &Path) -> Result<Vec<String>, ResultsError> {
     if !m.resolved_config.is_empty() {
         check_rows(dir, &m, format)?;
     }
+    // A study's side files and figures, when it wrote them.
+    checked.extend(super::StudyManifest::verify(dir, &m)?);
     Ok(checked)
 }
 

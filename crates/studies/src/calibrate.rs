@@ -64,7 +64,8 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::sensitivity::{
-    FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir, run_replicate,
+    FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir, run_digests,
+    run_replicate, verified_runs,
 };
 use crate::{StudyError, StudyOptions, load};
 
@@ -894,6 +895,10 @@ struct Plan {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 struct HoldsJournal {
+    /// The SHA-256 of each run's `summary.json` the verdicts were judged from (see
+    /// `sensitivity::verified_runs`).
+    #[serde(default)]
+    runs: std::collections::BTreeMap<String, String>,
     set: Vec<String>,
     patterns: Vec<String>,
     holds: Vec<bool>,
@@ -1102,7 +1107,11 @@ pub fn calibrate(
                     journal_path.display()
                 )));
             }
-            return Ok(j.holds);
+            // Only while its runs verify and are still those runs; else judged again from them.
+            let runs_there = !j.runs.is_empty() && names.iter().all(|n| dir.join(n).is_dir());
+            if runs_there && verified_runs(&dir, &names)? == j.runs {
+                return Ok(j.holds);
+            }
         }
         let mut per: Vec<Vec<Job>> = Vec::new();
         for (path, ..) in &exps {
@@ -1120,6 +1129,7 @@ pub fn calibrate(
             .map(|p| o.holds(p))
             .collect::<Result<Vec<bool>, _>>()?;
         let j = HoldsJournal {
+            runs: run_digests(&dir, &names)?,
             set: s.set.clone(),
             patterns: pattern_names.clone(),
             holds: holds.clone(),

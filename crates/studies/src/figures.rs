@@ -154,7 +154,8 @@ fn bar_panel(
             [(x - 0.35, 0.0), (x + 0.35, m)],
             b.color.filled(),
         )))?;
-        if b.value.se.is_finite() && b.value.n > 0 {
+        // A bar of no width (one dyad: SE 0) is not drawn: its stroke is an empty path.
+        if b.value.se.is_finite() && b.value.se > 0.0 && b.value.n > 0 {
             chart.draw_series(std::iter::once(ErrorBar::new_vertical(
                 x,
                 m - b.value.se,
@@ -528,16 +529,22 @@ pub fn sweep_figure(
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
-            chart.draw_series(pts.iter().map(|(x, m)| {
-                ErrorBar::new_vertical(
-                    *x,
-                    m.mean - m.se,
-                    m.mean,
-                    m.mean + m.se,
-                    BLACK.stroke_width(1),
-                    8,
-                )
-            }))?;
+            // A bar of no width (one dyad: SE 0, or none) is not drawn: its stroke is an empty
+            // path, which the PNG renderer refuses with a warning.
+            chart.draw_series(
+                pts.iter()
+                    .filter(|(_, m)| m.se.is_finite() && m.se > 0.0)
+                    .map(|(x, m)| {
+                        ErrorBar::new_vertical(
+                            *x,
+                            m.mean - m.se,
+                            m.mean,
+                            m.mean + m.se,
+                            BLACK.stroke_width(1),
+                            8,
+                        )
+                    }),
+            )?;
             chart.draw_series(
                 pts.iter()
                     .map(|(x, m)| Circle::new((*x, m.mean), 4, color.filled())),

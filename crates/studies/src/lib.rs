@@ -93,6 +93,9 @@ pub struct StudyOptions {
     pub preset: Option<String>,
     /// Overwrite existing results.
     pub force: bool,
+    /// Carry on from an interrupted study: its run resumes from the checkpoint (or, complete,
+    /// is verified and read back) and the side files and figures are made again from it.
+    pub resume: bool,
     /// Progress hook for long runs.
     pub progress: Option<std::sync::Arc<crl::ProgressHook>>,
 }
@@ -108,6 +111,7 @@ impl StudyOptions {
             set: Vec::new(),
             preset: None,
             force: false,
+            resume: false,
             progress: None,
         }
     }
@@ -115,9 +119,27 @@ impl StudyOptions {
         let mut o = RunOptions::new(out);
         o.threads = self.threads;
         o.force = self.force;
+        o.resume = self.resume;
         o.progress = self.progress.clone();
         o
     }
+}
+
+/// Seal a study's side files and figures (`names` in `out`, each with its PNG when it is an SVG
+/// that was rendered) in `study.json`, written last: `crl verify` checks them against it.
+fn seal(out: &Path, study: &str, names: &[String]) -> Result<(), StudyError> {
+    let mut files: Vec<String> = Vec::new();
+    for n in names {
+        files.push(n.clone());
+        if let Some(stem) = n.strip_suffix(".svg") {
+            let png = format!("{stem}.png");
+            if out.join(&png).exists() {
+                files.push(png);
+            }
+        }
+    }
+    crl::StudyManifest::write(out, study, &files)?;
+    Ok(())
 }
 
 /// Load an experiment file with the study's overrides.
@@ -173,6 +195,13 @@ pub fn paper(
             &top_view_of(&traj, 1, high_at_top, title)?,
             &opts.out.join("topview.svg"),
         )?;
+        seal(
+            &opts.out,
+            "paper",
+            &["paper.svg".into(), "topview.svg".into()],
+        )?;
+    } else {
+        seal(&opts.out, "paper", &["paper.svg".into()])?;
     }
     Ok(summary)
 }
@@ -186,6 +215,7 @@ pub fn ablate(
     let exp = load(&experiments.join("ablation.toml"), opts, &[])?;
     let summary = crl::run_experiment(&exp, registry, &opts.run_options(&opts.out))?;
     figures::ablation_figure(&summary, &opts.out.join("ablation.svg"))?;
+    seal(&opts.out, "ablate", &["ablation.svg".into()])?;
     Ok(summary)
 }
 
@@ -398,6 +428,13 @@ pub fn sweep(
         &opts.out.join("learning.svg"),
     )?;
     figures::sweep_figure(&points, log2, &x_desc, &title, &opts.out.join("sweep.svg"))?;
+    let mut side: Vec<String> = ["reliance_by_round.csv", "learning.svg", "sweep.svg"]
+        .map(String::from)
+        .to_vec();
+    if !axes.is_empty() {
+        side.push("grid.csv".into());
+    }
+    seal(&opts.out, "sweep", &side)?;
     Ok(summary)
 }
 
@@ -472,10 +509,13 @@ pub fn conventions(
         ),
         &opts.out.join("conventions.svg"),
     )?;
+    let mut side = vec!["conventions.svg".to_string()];
     for &d in dyads {
         let page = opts.out.join(replay_page(condition, d));
         crl::write_replay(&opts.out, condition, d, &page)?;
+        side.push(replay_page(condition, d));
     }
+    seal(&opts.out, "conventions", &side)?;
     Ok(summary)
 }
 

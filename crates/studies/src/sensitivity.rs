@@ -326,6 +326,10 @@ struct PlanExperiment {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct ReplicateOutputs {
+    /// The SHA-256 of each run's `summary.json` the values were read from, by run folder: the
+    /// journal is used only while every run still verifies and is still that run.
+    #[serde(default)]
+    runs: std::collections::BTreeMap<String, String>,
     outputs: Vec<String>,
     /// As text in Rust's shortest round-trip form (JSON numbers may not read back to the same
     /// bits); `null` for an undefined value.
@@ -799,12 +803,12 @@ pub fn sensitivity(
         let dir = replicate_dir(out, p, s);
         let journal = dir.join("outputs.json");
         let mut done_now = 0;
-        let v = if let Some(v) = read_journal(&journal, &outputs)? {
+        let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
+        let v = if let Some(v) = read_journal(&journal, &outputs, &dir, &names)? {
             v
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let mut v = Vec::with_capacity(outputs.len());
-            let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
             let (summaries, d) = run_replicate(&dir, &names, per, s, registry)?;
             done_now += d;
             for (e, summary) in exps.iter().zip(summaries) {
@@ -830,6 +834,7 @@ pub fn sensitivity(
             }
             debug_assert_eq!(v.len(), outputs.len());
             let j = ReplicateOutputs {
+                runs: run_digests(&dir, &names)?,
                 outputs: outputs.clone(),
                 values: v
                     .iter()
@@ -921,6 +926,45 @@ pub fn sensitivity(
     )
     .map_err(|e| io(&out.join("sensitivity.json"), e))?;
     Ok(report)
+}
+
+/// The run folders `dir/NAME` of a replicate, each verified as `crl verify` verifies it, with
+/// the SHA-256 its manifest lists for its `summary.json` (what a journal's values are read from;
+/// unlike the manifest's own digest it holds no time, so a resumed study writes the same
+/// journal).
+pub(crate) fn verified_runs(
+    dir: &Path,
+    names: &[&str],
+) -> Result<std::collections::BTreeMap<String, String>, StudyError> {
+    let mut out = std::collections::BTreeMap::new();
+    for name in names {
+        let d = dir.join(name);
+        crl::verify(&d)?;
+        out.insert(name.to_string(), summary_hash(&d)?);
+    }
+    Ok(out)
+}
+
+/// The SHA-256 of `summary.json` the manifest of the run in `dir` lists.
+fn summary_hash(dir: &Path) -> Result<String, StudyError> {
+    crl::Manifest::read(dir)?
+        .files
+        .get("summary.json")
+        .cloned()
+        .ok_or_else(|| StudyError::Other(format!("{}: lists no summary.json", dir.display())))
+}
+
+/// The runs of a replicate as [`verified_runs`] records them, for runs just made (and so not
+/// verified again).
+pub(crate) fn run_digests(
+    dir: &Path,
+    names: &[&str],
+) -> Result<std::collections::BTreeMap<String, String>, StudyError> {
+    let mut out = std::collections::BTreeMap::new();
+    for name in names {
+        out.insert(name.to_string(), summary_hash(&dir.join(name))?);
+    }
+    Ok(out)
 }
 
 /// Run one replicate: every experiment's jobs at seed `s`, each into its own complete, resumable
@@ -1058,12 +1102,27 @@ fn prepare_out(out: &Path, plan_text: &str, force: bool) -> Result<(), StudyErro
     Ok(())
 }
 
-fn read_journal(path: &Path, outputs: &[String]) -> Result<Option<Vec<f64>>, StudyError> {
+/// A replicate's journal `outputs.json`, if there is one made from the runs of `dir` as they
+/// are: each run is verified (an edited run is refused with `crl verify`'s message), and a
+/// journal of other runs (or of none recorded) is not used: the values are read again from the
+/// verified runs.
+fn read_journal(
+    path: &Path,
+    outputs: &[String],
+    dir: &Path,
+    names: &[&str],
+) -> Result<Option<Vec<f64>>, StudyError> {
     let Ok(t) = std::fs::read_to_string(path) else {
         return Ok(None);
     };
     let j: ReplicateOutputs = serde_json::from_str(&t)
         .map_err(|e| StudyError::Other(format!("{}: {e}", path.display())))?;
+    if j.runs.is_empty() || names.iter().any(|n| !dir.join(n).is_dir()) {
+        return Ok(None);
+    }
+    if verified_runs(dir, names)? != j.runs {
+        return Ok(None);
+    }
     if j.outputs != outputs || j.values.len() != outputs.len() {
         return Err(StudyError::Other(format!(
             "{}: outputs differ from the plan's; pass --force to start over",

@@ -125,6 +125,31 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
 }
 
 #[test]
+fn a_reused_point_run_is_verified_with_or_without_its_journal() {
+    let (_, args, o) = setup("tampered", TWO, "");
+    let reg = Registry::builtin();
+    sensitivity(&args, &o, &reg).unwrap();
+    std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
+    // One point's run edited after the fact: the study refuses it with verify's message, from
+    // its journal or (the journal removed) from the run itself; it never reports its values.
+    let p1 = replicate_dir(&o.out, 0, 1);
+    let dyads = p1.join("ablation/dyads.csv");
+    let t = read(&dyads);
+    std::fs::write(&dyads, t.replacen(",0.", ",0.9", 1)).unwrap();
+    for journal in [true, false] {
+        if !journal {
+            std::fs::remove_file(p1.join("outputs.json")).unwrap();
+        }
+        let e = sensitivity(&args, &o, &reg).unwrap_err().to_string();
+        assert!(e.contains("dyads.csv") && e.contains("SHA-256"), "{e}");
+    }
+    // Restored, the study reads it back and runs nothing.
+    std::fs::write(&dyads, t).unwrap();
+    let r = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(r.cost.runs_done_now, 0);
+}
+
+#[test]
 fn an_interrupted_study_carries_on_with_the_same_bytes() {
     let (_, args, o) = setup("resume", TWO, "");
     let reg = Registry::builtin();
