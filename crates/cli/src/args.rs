@@ -203,9 +203,14 @@ pub struct StudyArgs {
     /// Overwrite existing results.
     #[arg(long)]
     pub force: bool,
-    /// No progress bar.
+    /// No progress bar, and no notice of a long study's expected duration.
     #[arg(long)]
     pub quiet: bool,
+    /// Design studies (sensitivity, calibrate): also write every run's full results directory
+    /// under runs/ (by default a point's runs are made in memory, and its journal records the
+    /// `crl run` command of each).
+    #[arg(long)]
+    pub keep_runs: bool,
     /// Write SLURM scripts into DIR instead of running here (a job array of shards and a merge).
     #[arg(long, value_name = "DIR")]
     pub slurm: Option<PathBuf>,

@@ -84,7 +84,7 @@ pub fn run_loaded(
         opts.record.push(record(r, &exp, config)?);
     }
     if !a.quiet {
-        opts.progress = Some(crate::progress::terminal_progress("crl run"));
+        opts.progress = Some(crate::progress::terminal_progress("crl run", "dyads"));
     }
     if a.threads > crl::config::bounds::MAX_THREADS {
         return Err(CliError::Flag(format!(

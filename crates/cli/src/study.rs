@@ -85,8 +85,20 @@ pub fn options(task: &str, c: &StudyArgs, env: &StudyEnv, grid: bool) -> StudyOp
     if !grid {
         o.set = c.set.clone();
     }
+    o.keep_runs = c.keep_runs;
     if !c.quiet {
-        o.progress = Some(crate::progress::terminal_progress(task));
+        let unit = if ["sensitivity", "calibrate"].contains(&task) {
+            "runs"
+        } else {
+            "dyads"
+        };
+        o.progress = Some(crate::progress::terminal_progress(task, unit));
+        o.estimate = Some(std::sync::Arc::new(|e: &crl_studies::Estimate| {
+            if let Some(line) = crate::progress::estimate_notice(e) {
+                // A notice on standard error, like the bar; nothing to do about a closed one.
+                let _ = std::io::Write::write_all(&mut std::io::stderr(), line.as_bytes());
+            }
+        }));
     }
     o
 }

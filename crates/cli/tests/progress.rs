@@ -35,7 +35,7 @@ fn the_first_report_comes_before_any_dyad_with_the_total_and_the_last_is_the_tot
     }
     assert_eq!(calls, expect);
     // The bar itself takes any report, also one of nothing to do.
-    let bar = crl_cli::progress::terminal_progress("test");
+    let bar = crl_cli::progress::terminal_progress("test", "dyads");
     bar(0, 0);
     bar(0, 5);
     bar(5, 5);

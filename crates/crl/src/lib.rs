@@ -20,6 +20,7 @@ pub mod registry;
 pub mod replay;
 pub mod results;
 pub mod run;
+pub mod runner;
 pub mod simulate;
 pub mod summary;
 
@@ -28,14 +29,19 @@ pub mod summary;
 // results and write figures beside them. The modules stay public for their finer items.
 pub use compose::{build_agents, world};
 pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
+pub use humans::HumanData;
 pub use plan::{Job, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
 pub use replay::{ReplayError, write_replay};
 pub use results::schema::RoundRow;
+pub use results::summarize::summary_json;
 pub use results::{
     Checkpoint, Manifest, ResultsError, TrajectoryError, read_trajectory, trajectory_path, verify,
     write_all,
 };
-pub use run::{ProgressHook, RunError, RunOptions, run_experiment, run_jobs};
+pub use run::{
+    ProgressHook, RunError, RunOptions, read_human_table, run_experiment, run_in_memory, run_jobs,
+};
+pub use runner::Threads;
 pub use simulate::simulate_one;
 pub use summary::{ConditionSummary, PayoffJson, Summary, SummaryModel, TestEntry};

@@ -4,39 +4,15 @@
 
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
-use crate::compose::{build_agents, world};
+use crate::compose::build_agents;
 use crate::config::Experiment;
 use crate::plan::{Job, jobs_of};
 use crate::registry::Registry;
-use crate::results::ResultsError;
 use crate::results::writer::Writers;
-use crate::simulate::{batch_dyads, simulate_chunked};
+use crate::results::{Checkpoint, ResultsError};
+pub use crate::runner::{ProgressHook, RunError};
+use crate::runner::{Accumulate, At, DyadSink, Finished, Progress, Runner, Threads};
 use crate::summary::Summary;
-use crl_sim::{DyadRecord, TrajectoryRecorder, seed, simulate_dyad};
-
-/// What can go wrong in a run.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// Reading or writing the results directory failed, or it refused the run.
-    #[error(transparent)]
-    Results(#[from] ResultsError),
-    /// A learner could not be built.
-    #[error("condition `{condition}`: {message}")]
-    Learner {
-        /// The condition.
-        condition: String,
-        /// The registry's message.
-        message: String,
-    },
-    /// The thread pool could not be built.
-    #[error("thread pool: {0}")]
-    Threads(String),
-    /// An `[adaptive.params]` table is wrong.
-    #[error(transparent)]
-    Params(#[from] crate::registry::ParamsError),
-}
 
 /// Options of a run beyond the experiment file.
 #[derive(Clone)]
@@ -106,6 +82,7 @@ pub fn run_experiment(
 /// ([`crate::results::summarize`]) and the finish commits atomically
 /// ([`crate::results::finish`]). The directory is opened with [`crate::outdir::open`] (its
 /// lock held to the end) only after the configuration is fully checked ([`validate_jobs`]).
+/// The dyads are the [`Runner`]'s, fed to the journal ([`Journal`]) and the progress hook.
 pub fn run_jobs(
     name: &str,
     seed: u64,
@@ -114,23 +91,12 @@ pub fn run_jobs(
     registry: &Registry,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
-    use crate::outdir::{self, Intent, State};
-    use crate::results::writer::empty_hashes;
-    use crate::results::{Checkpoint, Manifest, config_hash, resolved_configs};
+    use crate::results::{config_hash, resolved_configs};
     let out = &opts.out;
-    if opts.threads > crate::config::bounds::MAX_THREADS {
-        return Err(RunError::Threads(format!(
-            "{} threads: at most {}",
-            opts.threads,
-            crate::config::bounds::MAX_THREADS
-        )));
-    }
+    check_threads(opts.threads)?;
     // Everything that can be wrong with the configuration fails before anything is created.
     validate_jobs(jobs, humans, registry)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .map_err(|e| RunError::Threads(e.to_string()))?;
+    let threads = Threads::pool(opts.threads)?;
     let start_unix = crate::results::now_unix();
     let hash = config_hash(&resolved_configs(jobs));
     // The checkpoint belongs to the configuration and to the dyads recorded: a resume that
@@ -142,137 +108,74 @@ pub fn run_jobs(
         r.sort();
         config_hash(&[hash.clone(), format!("record {r:?}")])
     };
-    let (_lock, state) = outdir::open(
+    let (_lock, state) = crate::outdir::open(
         out,
-        Intent {
+        crate::outdir::Intent {
             force: opts.force,
             resume: opts.resume,
         },
     )?;
-    let mut checkpoint = None;
-    match state {
-        State::Complete if opts.resume => {
-            let m = Manifest::read(out)?;
-            if m.config_hash == hash
-                && m.seed == seed
-                && m.shard == opts.shard
-                && m.humans_table == crate::results::absolute(humans)
-                && crate::results::Format::of_listed(m.files.keys()) == opts.format
-            {
-                // Nothing to resume: the run finished. Leave it as it is.
-                return Ok(crate::results::summarize_dir(
-                    out, name, seed, jobs, humans,
-                )?);
-            }
-            if !opts.force {
-                return Err(RunError::from(ResultsError::Resume(format!(
-                    "{}: is complete, made with another configuration, seed, dyad count, shard, human table or --format (its manifest: seed {}, shard {}, format {}); nothing to resume: pass --force instead of --resume to replace it",
-                    out.display(),
-                    m.seed,
-                    m.shard,
-                    crate::results::Format::of_listed(m.files.keys())
-                ))));
-            }
+    let cp = CheckpointCtx {
+        hash: cp_hash,
+        seed,
+        shard: opts.shard,
+    };
+    let checkpoint = match Start::resolve(state, &cp, &hash, jobs, humans, opts)? {
+        // Nothing to resume: the run finished. Leave it as it is.
+        Start::Finished => {
+            return Ok(crate::results::summarize_dir(
+                out, name, seed, jobs, humans,
+            )?);
         }
-        State::Interrupted if opts.resume => {
-            let cp = Checkpoint::read(out)?.ok_or_else(|| {
-                ResultsError::Resume(format!("{}: the checkpoint vanished", out.display()))
-            })?;
-            if cp.config_hash != cp_hash || cp.seed != seed || cp.shard != opts.shard {
-                return Err(RunError::from(ResultsError::Resume(format!(
-                    "{}: the interrupted run used another configuration, seed, shard or --record; rerun without --resume (and with --force)",
-                    out.display()
-                ))));
-            }
-            cp.validate(out, jobs, opts.shard)?;
-            checkpoint = Some(cp);
-        }
-        _ => {}
-    }
-    let first_start = |j: usize| {
-        jobs.get(j)
-            .map(|j| opts.shard.range(j.cond.dyads).start)
-            .unwrap_or(0)
+        Start::Resume(c) => Some(c),
+        Start::Fresh => None,
+    };
+    let runner = Runner {
+        jobs,
+        registry,
+        batch: opts.batch,
+        record: &opts.record,
+        shard: opts.shard,
     };
     if checkpoint.is_none() {
         // A fresh run starts from nothing of ours: old outputs, temporaries and trajectories go;
         // the checkpoint is the first file, so the directory is never without a marker.
-        outdir::clear(out)?;
-        Checkpoint::new(
-            &cp_hash,
-            seed,
-            opts.shard,
+        crate::outdir::clear(out)?;
+        let first = jobs
+            .first()
+            .map_or(0, |j| opts.shard.range(j.cond.dyads).start);
+        cp.write(
+            out,
             0,
-            first_start(0),
+            first,
             [0; 3],
-            empty_hashes(),
-        )
-        .write(out)?;
+            crate::results::writer::empty_hashes(),
+        )?;
     }
-    let mut w = Writers::open(out, checkpoint.as_ref())?;
-    let total: u64 = jobs
-        .iter()
-        .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
-        .sum();
-    let (first_job, first_dyad) = checkpoint
-        .as_ref()
-        .map(|c| (c.job, c.next_dyad))
-        .unwrap_or((0, 0));
-    let done_before: u64 = jobs
-        .iter()
-        .take(first_job)
-        .map(|j| opts.shard.range(j.cond.dyads).len() as u64)
-        .sum::<u64>()
-        + jobs
-            .get(first_job)
-            .map(|j| (first_dyad.saturating_sub(opts.shard.range(j.cond.dyads).start)) as u64)
-            .unwrap_or(0);
+    let from = checkpoint.as_ref().map_or((0, 0), |c| (c.job, c.next_dyad));
+    let mut journal = Journal {
+        out,
+        writers: Writers::open(out, checkpoint.as_ref())?,
+        cp: &cp,
+    };
     let mut progress = Progress {
-        done: done_before,
-        total,
+        done: runner.done_before(from.0, from.1),
+        total: runner.total(),
         hook: opts.progress.as_deref(),
     };
     // The first report, before the first batch: the bar shows the dyads to do at once.
     progress.advance(0);
-    let cp = CheckpointCtx {
-        hash: cp_hash.clone(),
-        seed,
-        shard: opts.shard,
-    };
-    for (ji, j) in jobs.iter().enumerate().skip(first_job) {
-        let _span = tracing::info_span!("condition", name = %j.cond.name).entered();
-        let range = opts.shard.range(j.cond.dyads);
-        let start = if ji == first_job {
-            first_dyad.max(range.start)
-        } else {
-            range.start
-        };
-        run_condition(
-            j,
-            ji,
-            start..range.end,
-            registry,
-            &pool,
-            opts,
-            &mut w,
-            &mut progress,
-            &cp,
-        )?;
-        tracing::info!(condition = %j.cond.name, "done");
-    }
-    w.flush(out)?;
+    runner.run(&threads, from, &mut (&mut journal, progress))?;
+    journal.writers.flush(out)?;
     // Every dyad is written: a resume from here goes straight to the finish.
-    Checkpoint::new(
-        &cp_hash,
-        seed,
-        opts.shard,
+    cp.write(
+        out,
         jobs.len(),
         0,
-        w.lengths,
-        w.hashes.clone(),
-    )
-    .write(out)?;
-    drop(w);
+        journal.writers.lengths,
+        journal.writers.hashes.clone(),
+    )?;
+    drop(journal);
     Ok(crate::results::finish(
         out,
         name,
@@ -284,6 +187,112 @@ pub fn run_jobs(
         start_unix,
         opts.format,
     )?)
+}
+
+/// Run a list of jobs in memory: the same dyads as [`run_jobs`] through the same [`Runner`],
+/// into the in-memory sink ([`Accumulate`]) instead of files, and their summary. Its
+/// `summary.json` serialisation is the bytes `run_jobs` writes for the same jobs (tested). On
+/// `threads` (a pool, or the calling thread alone); `humans` is the human table, read once
+/// by the caller ([`read_human_table`]).
+pub fn run_in_memory(
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    humans: Option<&crate::humans::HumanData>,
+    registry: &Registry,
+    threads: &Threads,
+) -> Result<Summary, RunError> {
+    validate_jobs(jobs, None, registry)?;
+    let runner = Runner {
+        jobs,
+        registry,
+        batch: RunOptions::new("").batch,
+        record: &[],
+        shard: crate::results::Shard::ALL,
+    };
+    let mut acc = Accumulate::new(jobs.len());
+    runner.run(threads, (0, 0), &mut acc)?;
+    Ok(crate::results::summarize::summary_of(
+        name, seed, jobs, &acc.accs, humans,
+    ))
+}
+
+/// Read and check a human table (an experiment's `[humans] table`) for [`run_in_memory`].
+pub fn read_human_table(path: &Path) -> Result<crate::humans::HumanData, RunError> {
+    validate_jobs(&[], Some(path), &Registry::empty())?;
+    Ok(crate::humans::read_table(path).map_err(ResultsError::from)?)
+}
+
+fn check_threads(threads: usize) -> Result<(), RunError> {
+    if threads > crate::config::bounds::MAX_THREADS {
+        return Err(RunError::Threads(format!(
+            "{threads} threads: at most {}",
+            crate::config::bounds::MAX_THREADS
+        )));
+    }
+    Ok(())
+}
+
+/// Where a run into a results directory starts, resolved once from the directory's state.
+enum Start {
+    /// From nothing.
+    Fresh,
+    /// From an interrupted run's checkpoint.
+    Resume(Checkpoint),
+    /// Nowhere: the directory holds this very run, complete.
+    Finished,
+}
+
+impl Start {
+    fn resolve(
+        state: crate::outdir::State,
+        cp: &CheckpointCtx,
+        hash: &str,
+        jobs: &[Job],
+        humans: Option<&Path>,
+        opts: &RunOptions,
+    ) -> Result<Self, RunError> {
+        use crate::outdir::State;
+        use crate::results::{Format, Manifest};
+        let out = &opts.out;
+        match state {
+            State::Complete if opts.resume => {
+                let m = Manifest::read(out)?;
+                if m.config_hash == hash
+                    && m.seed == cp.seed
+                    && m.shard == opts.shard
+                    && m.humans_table == crate::results::absolute(humans)
+                    && Format::of_listed(m.files.keys()) == opts.format
+                {
+                    return Ok(Start::Finished);
+                }
+                if !opts.force {
+                    return Err(RunError::from(ResultsError::Resume(format!(
+                        "{}: is complete, made with another configuration, seed, dyad count, shard, human table or --format (its manifest: seed {}, shard {}, format {}); nothing to resume: pass --force instead of --resume to replace it",
+                        out.display(),
+                        m.seed,
+                        m.shard,
+                        Format::of_listed(m.files.keys())
+                    ))));
+                }
+                Ok(Start::Fresh)
+            }
+            State::Interrupted if opts.resume => {
+                let c = Checkpoint::read(out)?.ok_or_else(|| {
+                    ResultsError::Resume(format!("{}: the checkpoint vanished", out.display()))
+                })?;
+                if c.config_hash != cp.hash || c.seed != cp.seed || c.shard != opts.shard {
+                    return Err(RunError::from(ResultsError::Resume(format!(
+                        "{}: the interrupted run used another configuration, seed, shard or --record; rerun without --resume (and with --force)",
+                        out.display()
+                    ))));
+                }
+                c.validate(out, jobs, opts.shard)?;
+                Ok(Start::Resume(c))
+            }
+            _ => Ok(Start::Fresh),
+        }
+    }
 }
 
 /// Check everything about a run that can be checked before it starts: every condition's
@@ -324,94 +333,55 @@ struct CheckpointCtx {
     shard: crate::results::Shard,
 }
 
-/// A progress hook: called with (dyads done, dyads in all) after every batch.
-pub type ProgressHook = dyn Fn(u64, u64) + Send + Sync;
-
-struct Progress<'a> {
-    done: u64,
-    total: u64,
-    hook: Option<&'a ProgressHook>,
-}
-
-impl Progress<'_> {
-    fn advance(&mut self, n: u64) {
-        self.done += n;
-        if let Some(h) = self.hook {
-            h(self.done, self.total);
-        }
+impl CheckpointCtx {
+    /// The checkpoint of a run whose next dyad is `next` of job `job`, its files' valid
+    /// lengths and their hashes.
+    fn write(
+        &self,
+        out: &Path,
+        job: usize,
+        next: u32,
+        lengths: [u64; 3],
+        hashes: [String; 3],
+    ) -> Result<(), ResultsError> {
+        Checkpoint::new(
+            &self.hash, self.seed, self.shard, job, next, lengths, hashes,
+        )
+        .write(out)
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_condition(
-    job: &Job,
-    job_index: usize,
-    dyads: std::ops::Range<u32>,
-    registry: &Registry,
-    pool: &rayon::ThreadPool,
-    opts: &RunOptions,
-    w: &mut Writers,
-    progress: &mut Progress<'_>,
-    cp: &CheckpointCtx,
-) -> Result<(), RunError> {
-    let (exp, cond) = (&job.exp, &job.cond);
-    let world = world(exp, cond);
-    let batch = batch_dyads(opts.batch, cond.rounds);
-    let recorded = |d: u32| opts.record.iter().any(|(c, k)| *c == cond.name && *k == d);
-    let mut start = dyads.start;
-    while start < dyads.end {
-        let end = dyads.end.min(start.saturating_add(batch));
-        let seed_of = |d: u32| seed::dyad_seed(exp.experiment.seed, &cond.name, d as u64);
-        let make = |_: u32| build_agents(exp, cond, registry).expect("checked before the run");
-        // Recorded dyads one by one with their recorder; the others side by side in chunks.
-        let plain: Vec<(u32, u64)> = (start..end)
-            .filter(|d| !recorded(*d))
-            .map(|d| (d, seed_of(d)))
-            .collect();
-        let (side_by_side, one_by_one) = pool.install(|| {
-            rayon::join(
-                || simulate_chunked(&world, &plain, cond.rounds, &make),
-                || {
-                    (start..end)
-                        .into_par_iter()
-                        .filter(|d| recorded(*d))
-                        .map(|d| {
-                            let mut rec = TrajectoryRecorder::default();
-                            let s = seed_of(d);
-                            let r = simulate_dyad(&world, make(d), cond.rounds, d, s, &mut rec);
-                            (r, Some(rec))
-                        })
-                        .collect::<Vec<_>>()
-                },
-            )
-        });
-        let mut results: Vec<(DyadRecord, Option<TrajectoryRecorder>)> = side_by_side
-            .into_iter()
-            .map(|r| (r, None))
-            .chain(one_by_one)
-            .collect();
-        results.sort_by_key(|(r, _)| r.dyad);
-        for (d, rec) in &results {
-            w.write_dyad(cond, d, &opts.out)?;
-            if let Some(rec) = rec {
+/// The journal sink: every batch's rows (and recorded trajectories) written to the `.part`
+/// files, flushed and synced, and the checkpoint moved past the batch.
+pub struct Journal<'a> {
+    out: &'a Path,
+    writers: Writers,
+    cp: &'a CheckpointCtx,
+}
+
+impl DyadSink for &mut Journal<'_> {
+    fn batch(&mut self, at: &At<'_>, dyads: &[Finished], next: u32) -> Result<(), RunError> {
+        let out = self.out;
+        for f in dyads {
+            self.writers.write_dyad(&at.job.cond, &f.record, out)?;
+            if let Some(rec) = &f.trajectory {
                 crate::results::trajectory::write_trajectory(
-                    &opts.out, &cond.name, d.dyad, &world, rec,
+                    out,
+                    &at.job.cond.name,
+                    f.record.dyad,
+                    at.world,
+                    rec,
                 )?;
             }
         }
-        w.flush(&opts.out)?;
-        crate::results::Checkpoint::new(
-            &cp.hash,
-            cp.seed,
-            cp.shard,
-            job_index,
-            end,
-            w.lengths,
-            w.hashes.clone(),
-        )
-        .write(&opts.out)?;
-        progress.advance((end - start) as u64);
-        start = end;
+        self.writers.flush(out)?;
+        self.cp.write(
+            out,
+            at.index,
+            next,
+            self.writers.lengths,
+            self.writers.hashes.clone(),
+        )?;
+        Ok(())
     }
-    Ok(())
 }

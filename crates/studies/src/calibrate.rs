@@ -63,9 +63,7 @@ use crl_sensitivity::{Design, Factor, Layout, Value};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-use crate::sensitivity::{
-    FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir, run_replicate,
-};
+use crate::sensitivity::{FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir};
 use crate::{StudyError, StudyOptions, load};
 
 /// What can be wrong in a calibration's files or outputs, located by file and key.
@@ -897,6 +895,10 @@ struct HoldsJournal {
     set: Vec<String>,
     patterns: Vec<String>,
     holds: Vec<bool>,
+    /// The `crl run` command of each of the setting's runs, which writes its full results
+    /// (`--keep-runs` writes them in the study's `runs/`).
+    #[serde(default)]
+    commands: Vec<String>,
 }
 
 /// The files a calibration writes besides `runs/` (removed by `--force`).
@@ -1087,6 +1089,14 @@ pub fn calibrate(
     prepare_out(out, &plan_text, opts.force)?;
 
     let names: Vec<&str> = exps.iter().map(|(_, n, ..)| n.as_str()).collect();
+    let files: Vec<PathBuf> = exps.iter().map(|(p, ..)| p.clone()).collect();
+    let replicates = crate::replicate::Replicates {
+        names: &names,
+        files: &files,
+        opts,
+        registry,
+        humans: Default::default(),
+    };
     let pattern_names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
     let done_now = std::sync::atomic::AtomicUsize::new(0);
     let judged_count = std::sync::atomic::AtomicU64::new(0);
@@ -1112,9 +1122,9 @@ pub fn calibrate(
             per.push(jobs_of(&exp));
         }
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let (summaries, d) = run_replicate(&dir, &names, &per, seed, registry)?;
-        done_now.fetch_add(d, std::sync::atomic::Ordering::Relaxed);
-        let o = Outputs::from_summaries(names.iter().copied().zip(summaries.iter()));
+        let ran = replicates.run(&dir, &per, seed, &s.set)?;
+        done_now.fetch_add(ran.done_now, std::sync::atomic::Ordering::Relaxed);
+        let o = Outputs::from_summaries(names.iter().copied().zip(ran.summaries.iter()));
         let holds = patterns
             .iter()
             .map(|p| o.holds(p))
@@ -1123,6 +1133,7 @@ pub fn calibrate(
             set: s.set.clone(),
             patterns: pattern_names.clone(),
             holds: holds.clone(),
+            commands: ran.commands,
         };
         crl::write_all(
             &journal_path,

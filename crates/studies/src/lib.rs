@@ -19,6 +19,7 @@ use crl_metrics::{Code, DyadStability, MeanSe};
 pub mod bench;
 pub mod calibrate;
 pub mod figures;
+mod replicate;
 pub mod sensitivity;
 pub mod slurm;
 
@@ -95,6 +96,55 @@ pub struct StudyOptions {
     pub force: bool,
     /// Progress hook for long runs.
     pub progress: Option<std::sync::Arc<crl::ProgressHook>>,
+    /// Design studies (sensitivity, calibrate): also write every run's full results directory
+    /// under `runs/` (otherwise a point's runs are made in memory and only its journal is kept).
+    pub keep_runs: bool,
+    /// Told a design study's estimated cost before its runs start.
+    pub estimate: Option<std::sync::Arc<EstimateHook>>,
+}
+
+/// A hook told a design study's estimated cost ([`Estimate`]) before its runs start.
+pub type EstimateHook = dyn Fn(&Estimate) + Send + Sync;
+
+/// What a design study expects to cost, before it starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Runs of the runner still to do (point x seed x experiment), journalled ones left out.
+    pub runs: u64,
+    /// Dyads those runs simulate.
+    pub dyad_runs: u64,
+    /// Rounds those dyads play (points x conditions x dyads x rounds).
+    pub rounds: u64,
+    /// Expected wall time at [`ROUNDS_PER_SECOND`] per thread, seconds.
+    pub seconds: f64,
+    /// Threads the study runs on.
+    pub threads: usize,
+}
+
+/// The rate an estimate assumes: counted rounds of the paper's dynamic conditions per second
+/// and per thread on the project's 2-core machine, a round of the paper study costing on
+/// average about 0.7 of a dynamic one (its ballistic conditions are nearly free). The measured
+/// figures are in docs/performance.md ("Study throughput"): it is an order of magnitude, not a
+/// promise.
+pub const ROUNDS_PER_SECOND: f64 = 15_000.0;
+
+impl Estimate {
+    /// The estimate of `runs` runs of `dyad_runs` dyads and `rounds` rounds on `threads`
+    /// threads (0: all cores).
+    pub fn new(runs: u64, dyad_runs: u64, rounds: u64, threads: usize) -> Self {
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        };
+        Self {
+            runs,
+            dyad_runs,
+            rounds,
+            seconds: rounds as f64 / (ROUNDS_PER_SECOND * threads as f64),
+            threads,
+        }
+    }
 }
 
 impl StudyOptions {
@@ -109,6 +159,8 @@ impl StudyOptions {
             preset: None,
             force: false,
             progress: None,
+            keep_runs: false,
+            estimate: None,
         }
     }
     fn run_options(&self, out: &Path) -> RunOptions {

@@ -59,11 +59,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crl::Registry;
-use crl::{Job, RunOptions, jobs_of, run_jobs};
+use crl::{Job, jobs_of};
 use crl_sensitivity::functions::{GFunction, Ishigami, TestFunction};
 use crl_sensitivity::{Design, Factor, Indices, Layout, Method, Scale};
 use serde::{Deserialize, Serialize};
 
+use crate::replicate::Replicates;
 use crate::{StudyError, StudyOptions, load};
 
 pub use crl_metrics::Metric;
@@ -330,6 +331,10 @@ struct ReplicateOutputs {
     /// As text in Rust's shortest round-trip form (JSON numbers may not read back to the same
     /// bits); `null` for an undefined value.
     values: Vec<Option<String>>,
+    /// The `crl run` command of each of the point's runs, which writes its full results
+    /// (`--keep-runs` writes them in the study's `runs/`).
+    #[serde(default)]
+    commands: Vec<String>,
 }
 
 fn other(e: impl std::fmt::Display) -> StudyError {
@@ -793,6 +798,14 @@ pub fn sensitivity(
     // Replicates run side by side, one thread each (a run's bytes do not depend on its thread
     // count); each writes its own folder, so their order does not matter.
     let runs_seen = std::sync::atomic::AtomicU64::new(0);
+    let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
+    let replicates = Replicates {
+        names: &names,
+        files: &files,
+        opts,
+        registry,
+        humans: Default::default(),
+    };
     let replicate = |p: usize, si: usize| -> Result<(Vec<f64>, usize), StudyError> {
         let s = seeds[si];
         let per = &point_jobs[p];
@@ -804,10 +817,9 @@ pub fn sensitivity(
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let mut v = Vec::with_capacity(outputs.len());
-            let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
-            let (summaries, d) = run_replicate(&dir, &names, per, s, registry)?;
-            done_now += d;
-            for (e, summary) in exps.iter().zip(summaries) {
+            let ran = replicates.run(&dir, per, s, &design.assignments(p))?;
+            done_now += ran.done_now;
+            for (e, summary) in exps.iter().zip(ran.summaries) {
                 for (c, _) in &e.conditions {
                     let cs = summary
                         .conditions
@@ -835,6 +847,7 @@ pub fn sensitivity(
                     .iter()
                     .map(|x| x.is_finite().then(|| format!("{x}")))
                     .collect(),
+                commands: ran.commands,
             };
             crl::write_all(
                 &journal,
@@ -854,6 +867,29 @@ pub fn sensitivity(
         .flat_map(|p| (0..seeds.len()).map(move |si| (p, si)))
         .filter(|&(p, si)| in_shard(p * seeds.len() + si))
         .collect();
+    if let Some(h) = &opts.estimate {
+        let todo: Vec<&(usize, usize)> = tasks
+            .iter()
+            .filter(|&&(p, si)| {
+                !replicate_dir(out, p, seeds[si])
+                    .join("outputs.json")
+                    .exists()
+            })
+            .collect();
+        let rounds = |p: usize| -> u64 {
+            point_jobs[p]
+                .iter()
+                .flatten()
+                .map(|j| j.cond.dyads as u64 * j.cond.rounds as u64)
+                .sum()
+        };
+        h(&crate::Estimate::new(
+            (todo.len() * exps.len()) as u64,
+            dyads_per_replicate * todo.len() as u64,
+            todo.iter().map(|&&(p, _)| rounds(p)).sum(),
+            opts.threads,
+        ));
+    }
     let results = parallel_map(opts.threads, tasks.len(), |t| {
         let (p, si) = tasks[t];
         replicate(p, si)
@@ -921,50 +957,6 @@ pub fn sensitivity(
     )
     .map_err(|e| io(&out.join("sensitivity.json"), e))?;
     Ok(report)
-}
-
-/// Run one replicate: every experiment's jobs at seed `s`, each into its own complete, resumable
-/// results directory `dir/NAME` (a complete one is read back, an interrupted one resumed).
-/// Returns the summaries in the order of `names`, and how many runs were done now.
-pub(crate) fn run_replicate(
-    dir: &Path,
-    names: &[&str],
-    per: &[Vec<Job>],
-    s: u64,
-    registry: &Registry,
-) -> Result<(Vec<crl::Summary>, usize), StudyError> {
-    let mut done_now = 0;
-    let mut out = Vec::with_capacity(names.len());
-    for (name, jobs) in names.iter().zip(per) {
-        let mut jobs = jobs.clone();
-        for j in &mut jobs {
-            j.exp.experiment.seed = s;
-        }
-        let exp0 = &jobs[0].exp;
-        let mut ro = RunOptions::new(dir.join(name));
-        ro.threads = 1;
-        ro.resume = true;
-        // A run killed while finishing (after `summary.json`, before its checkpoint is
-        // removed) is refused by `--resume`; it is redone from nothing instead, which
-        // gives the same bytes.
-        if crl::Checkpoint::path(&ro.out).exists()
-            && (crl::Manifest::path(&ro.out).exists() || ro.out.join("summary.json").exists())
-        {
-            std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
-        }
-        let was_complete = crl::Manifest::path(&ro.out).exists();
-        let summary = run_jobs(
-            &exp0.experiment.name,
-            s,
-            &jobs,
-            exp0.human_table().as_deref(),
-            registry,
-            &ro,
-        )?;
-        done_now += usize::from(!was_complete);
-        out.push(summary);
-    }
-    Ok((out, done_now))
 }
 
 /// `f(0) .. f(n - 1)` on plain threads, `threads` at a time (0: all cores), each thread taking

@@ -102,21 +102,86 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
     );
     assert!(read(&o.out.join("sensitivity.json")).contains("\"dyad_runs\": 72"));
 
-    // Point 2 is exactly `crl run ablation.toml --set ...` with its values.
+    // The runs were made in memory: no run's directory, only each point's journal, which
+    // records the `crl run` command of its run. Point 2's is exactly `crl run ablation.toml
+    // --set ...` with its values, and that run's summary holds the point's outputs.
+    let dir = replicate_dir(&o.out, 1, 1);
+    assert!(!dir.join("ablation").exists());
+    let journal: serde_json::Value =
+        serde_json::from_str(&read(&dir.join("outputs.json"))).unwrap();
+    let command = journal["commands"][0].as_str().unwrap().to_string();
     let set = vec![
         format!("reactive.avoid.k={}", design[2][1]),
         format!("rounds.timeout_policy={}", design[2][2]),
     ];
-    let mut exp = crl::Experiment::load(&experiments().join("ablation.toml"), &set).unwrap();
+    let abl = experiments().join("ablation.toml");
+    assert_eq!(
+        command,
+        format!(
+            "crl run {} --seed 1 --dyads 2 --set {} --set {} --out {}",
+            abl.display(),
+            set[0],
+            set[1],
+            dir.join("ablation").display()
+        )
+    );
+    let mut exp = crl::Experiment::load(&abl, &set).unwrap();
     exp.set_dyads(2);
     let alone = o.out.with_file_name("alone");
     let _ = std::fs::remove_dir_all(&alone);
-    crl::run_experiment(&exp, &reg, &crl::RunOptions::new(&alone)).unwrap();
-    let run = replicate_dir(&o.out, 1, 1).join("ablation");
-    assert!(run.join("manifest.json").exists());
-    assert_eq!(read(&run.join("dyads.csv")), read(&alone.join("dyads.csv")));
-    if let Err(e) = crl::verify(&run) {
-        panic!("{e}");
+    let s = crl::run_experiment(&exp, &reg, &crl::RunOptions::new(&alone)).unwrap();
+    for (c, m) in [
+        ("high-crl", "efficiency"),
+        ("low-reactive-only", "fairness"),
+    ] {
+        let cs = s.conditions.iter().find(|x| x.name == c).unwrap();
+        let m = crl_metrics::Metric::ALL
+            .into_iter()
+            .find(|x| x.as_str() == m)
+            .unwrap();
+        let v = design[2][col(&format!("ablation/{c}/{m}"))]
+            .parse::<f64>()
+            .unwrap();
+        assert_eq!(v, cs.metric(m).mean, "{c} {m}");
+    }
+
+    // Interrupted after point 4: points 1 to 3 are read back from their journals, the others
+    // run again, to the same bytes.
+    let files = ["design.csv", "replicates.csv", "indices.csv"];
+    let before: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
+    std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
+    for p in 3..6 {
+        std::fs::remove_file(replicate_dir(&o.out, p, 1).join("outputs.json")).unwrap();
+    }
+    let again = sensitivity(&args, &o, &reg).unwrap();
+    assert_eq!(again.cost.runs_done_now, 3);
+    let after: Vec<String> = files.iter().map(|f| read(&o.out.join(f))).collect();
+    assert_eq!(before, after);
+
+    // The points run side by side: the same bytes on 1 and 3 threads, and with every run's
+    // results directory kept.
+    for (threads, keep) in [(1, false), (3, false), (2, true)] {
+        let mut o2 = o.clone();
+        o2.out = o.out.with_file_name(format!("threads-{threads}-{keep}"));
+        o2.threads = threads;
+        o2.keep_runs = keep;
+        let _ = std::fs::remove_dir_all(&o2.out);
+        sensitivity(&args, &o2, &reg).unwrap();
+        let other: Vec<String> = files.iter().map(|f| read(&o2.out.join(f))).collect();
+        assert_eq!(before, other, "{threads} threads, keep runs {keep}");
+        let run = replicate_dir(&o2.out, 1, 1).join("ablation");
+        assert_eq!(run.join("manifest.json").exists(), keep);
+        if keep {
+            // A kept run is the bytes of the run its command makes.
+            assert_eq!(read(&run.join("dyads.csv")), read(&alone.join("dyads.csv")));
+            assert_eq!(
+                read(&run.join("summary.json")),
+                read(&alone.join("summary.json"))
+            );
+            if let Err(e) = crl::verify(&run) {
+                panic!("{e}");
+            }
+        }
     }
 
     // A finished study is not overwritten without --force.
@@ -126,7 +191,10 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
 
 #[test]
 fn an_interrupted_study_carries_on_with_the_same_bytes() {
-    let (_, args, o) = setup("resume", TWO, "");
+    // With every run's directory kept, an interrupted run is resumed and a complete one read
+    // back (in memory, a point is its journal: the Morris test above).
+    let (_, args, mut o) = setup("resume", TWO, "");
+    o.keep_runs = true;
     let reg = Registry::builtin();
     sensitivity(&args, &o, &reg).unwrap();
     let files = ["design.csv", "replicates.csv", "indices.csv", "plan.json"];
@@ -200,10 +268,8 @@ fn replicate_seeds_are_averaged() {
         assert!((m - (at[0] + at[1]) / 2.0).abs() < 1e-12);
     }
     // Seed 2 is a different run from seed 1.
-    assert_ne!(
-        read(&replicate_dir(&o.out, 0, 1).join("ablation/dyads.csv")),
-        read(&replicate_dir(&o.out, 0, 2).join("ablation/dyads.csv"))
-    );
+    assert_ne!(rep[1][3..], rep[2][3..]);
+    assert_eq!((rep[1][1].as_str(), rep[2][1].as_str()), ("1", "2"));
 }
 
 #[test]

@@ -102,21 +102,33 @@ pub fn summarize(
     humans: Option<&Path>,
 ) -> Result<Summary, ResultsError> {
     let accs = accumulate(rounds, dyads, jobs)?;
+    let data = humans.map(crate::humans::read_table).transpose()?;
+    Ok(summary_of(name, seed, jobs, &accs, data.as_ref()))
+}
+
+/// The summary of every job's accumulator (and the human comparison): what [`summarize`]
+/// makes of the tables and the in-memory runs of their records.
+pub fn summary_of(
+    name: &str,
+    seed: u64,
+    jobs: &[Job],
+    accs: &[ConditionAccumulator],
+    humans: Option<&crate::humans::HumanData>,
+) -> Summary {
     let conditions = jobs
         .iter()
-        .zip(&accs)
+        .zip(accs)
         .map(|(j, a)| ConditionSummary::new(&j.cond, j.exp.learners_for(&j.cond), a))
         .collect();
     let conds: Vec<ConditionSection> = jobs.iter().map(|j| j.cond.clone()).collect();
     let mut summary = Summary::new(name, seed, conditions);
-    summary.add_model_tests(&conds, &accs);
-    if let Some(t) = humans {
-        let data = crate::humans::read_table(t)?;
-        let (hsum, haccs) = crate::humans::summarise(&data);
-        summary.add_human_tests(&conds, &accs, &hsum, &haccs);
+    summary.add_model_tests(&conds, accs);
+    if let Some(data) = humans {
+        let (hsum, haccs) = crate::humans::summarise(data);
+        summary.add_human_tests(&conds, accs, &hsum, &haccs);
         summary.conditions.extend(hsum);
     }
-    Ok(summary)
+    summary
 }
 
 /// [`summarize`] of the final `rounds` and `dyads` tables of a complete results directory, in
@@ -193,7 +205,8 @@ pub fn finish(
     Ok(summary)
 }
 
-fn summary_json(s: &Summary) -> Result<Vec<u8>, ResultsError> {
+/// `summary.json`'s bytes: the summary as pretty JSON and a newline.
+pub fn summary_json(s: &Summary) -> Result<Vec<u8>, ResultsError> {
     let mut text = serde_json::to_string_pretty(s)
         .map_err(|e| bad(Path::new("summary.json"), e.to_string()))?;
     text.push('\n');
