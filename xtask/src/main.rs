@@ -141,6 +141,14 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), CliError> {
             n,
         )?);
     }
+    stage("study: 16 points of experiments/sensitivity.toml at 50 dyads, and the bare kernel");
+    let study = study_speed(
+        &root.join("experiments/sensitivity.toml"),
+        &registry,
+        n,
+        16,
+        50,
+    )?;
     let r = BenchReport {
         agent_steps_per_sec,
         dynamic_rounds_per_sec,
@@ -151,6 +159,7 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), CliError> {
         threads: n,
         lane_build: crl_studies::bench::lane_build().to_owned(),
         scaling: points,
+        study,
     };
     if json {
         let text = serde_json::to_string_pretty(&r)
@@ -185,6 +194,18 @@ fn bench(json: bool, scaling: &[u64], threads: usize) -> Result<(), CliError> {
             p.dyads, p.seconds, p.peak_rss_mb
         );
     }
+    let st = &r.study;
+    t += &format!(
+        "study ({}, {} dyads, {} threads): {:.0} dyad-runs/s ({:.1} s), bare kernel {:.0} dyad-runs/s ({:.1} s), efficiency {:.2}\n",
+        st.design,
+        st.dyads,
+        st.threads,
+        st.study_dyad_runs_per_sec,
+        st.study_seconds,
+        st.kernel_dyad_runs_per_sec,
+        st.kernel_seconds,
+        st.efficiency
+    );
     say(&t)
 }
 

@@ -10,8 +10,8 @@ use crate::plan::{Job, jobs_of};
 use crate::registry::Registry;
 use crate::results::writer::Writers;
 use crate::results::{Checkpoint, ResultsError};
-pub use crate::runner::{ProgressHook, RunError};
 use crate::runner::{Accumulate, At, DyadSink, Finished, Progress, Runner, Threads};
+pub use crate::runner::{ProgressHook, RunError};
 use crate::summary::Summary;
 
 /// Options of a run beyond the experiment file.

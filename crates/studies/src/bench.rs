@@ -46,6 +46,112 @@ pub struct BenchReport {
     pub lane_build: String,
     /// The scaling series.
     pub scaling: Vec<ScalingPoint>,
+    /// A small design study against the bare kernel.
+    pub study: StudyBench,
+}
+
+/// The study section of the benchmark: a fixed small sensitivity design run as a study (in
+/// memory, its journal and result files written) and the same dyads through the bare kernel.
+#[derive(Clone, Debug, Serialize)]
+pub struct StudyBench {
+    /// What was run.
+    pub design: String,
+    /// Design points.
+    pub points: usize,
+    /// Dyads of every condition.
+    pub dyads: u32,
+    /// Dyads simulated (points x conditions x dyads), in each of the two passes.
+    pub dyad_runs: u64,
+    /// Threads both passes ran on (points side by side).
+    pub threads: usize,
+    /// Wall time of the study, s: `sensitivity` end to end (design, every point's
+    /// configuration loaded and checked, the runs, the summaries, the journal, the tables).
+    pub study_seconds: f64,
+    /// `dyad_runs / study_seconds`.
+    pub study_dyad_runs_per_sec: f64,
+    /// Wall time of the same dyads (the same worlds, agents and seeds) stepped by the bare
+    /// kernel (`crl_sim::lanes::simulate_dyads`, chunks of 64), the records dropped, s.
+    pub kernel_seconds: f64,
+    /// `dyad_runs / kernel_seconds`.
+    pub kernel_dyad_runs_per_sec: f64,
+    /// The study's efficiency: `study_dyad_runs_per_sec / kernel_dyad_runs_per_sec`.
+    pub efficiency: f64,
+}
+
+/// Run the study section: `points` points of a Latin hypercube over the factors of `spec`
+/// (experiments/sensitivity.toml: paper, ablation and sweep) at `dyads` dyads, once as a
+/// sensitivity study into a scratch folder, once through the bare kernel, on `threads` threads.
+pub fn study_speed(
+    spec: &Path,
+    registry: &Registry,
+    threads: usize,
+    points: usize,
+    dyads: u32,
+) -> Result<StudyBench, StudyError> {
+    use crate::sensitivity::{SensitivityArgs, parallel_map, prepare, sensitivity};
+    let out = std::env::temp_dir().join(format!("crl-bench-study-{}", std::process::id()));
+    let args = SensitivityArgs {
+        spec: spec.to_owned(),
+        method: Some("lhs".into()),
+        samples: Some(points),
+        seeds: Some("1".into()),
+        ..Default::default()
+    };
+    let mut opts = crate::StudyOptions::new(&out);
+    opts.dyads = Some(dyads);
+    opts.threads = threads;
+    opts.force = true;
+    let prep = prepare(&args, &opts)?;
+    let s = prep.seeds[0];
+    // The bare kernel first: the dyads of every point's jobs, points side by side.
+    let t = Instant::now();
+    let counts = parallel_map(threads, prep.point_jobs.len(), |p| {
+        let mut n = 0u64;
+        for j in prep.point_jobs[p].iter().flatten() {
+            let (exp, cond) = (&j.exp, &j.cond);
+            let world = world(exp, cond);
+            let mut make = |_: u32| build_agents(exp, cond, registry).expect("checked");
+            let list: Vec<(u32, u64)> = (0..cond.dyads)
+                .map(|d| (d, seed::dyad_seed(s, &cond.name, d as u64)))
+                .collect();
+            for c in list.chunks(64) {
+                n += simulate_dyads(&world, c, cond.rounds, &mut make).len() as u64;
+            }
+        }
+        Ok(n)
+    });
+    let kernel_seconds = t.elapsed().as_secs_f64();
+    let dyad_runs = counts.into_iter().sum::<Result<u64, StudyError>>()?;
+    let t = Instant::now();
+    let r = sensitivity(&args, &opts, registry)?;
+    let study_seconds = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    if r.cost.dyad_runs != dyad_runs {
+        return Err(StudyError::Other(format!(
+            "the study ran {} dyads, the kernel pass {dyad_runs}",
+            r.cost.dyad_runs
+        )));
+    }
+    let rate = |secs: f64| dyad_runs as f64 / secs;
+    Ok(StudyBench {
+        design: format!(
+            "lhs, {points} points of {} (paper, ablation, sweep), seed {s}",
+            spec.file_name().map_or("?".into(), |f| f.to_string_lossy())
+        ),
+        points,
+        dyads,
+        dyad_runs,
+        threads: if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        },
+        study_seconds,
+        study_dyad_runs_per_sec: rate(study_seconds),
+        kernel_seconds,
+        kernel_dyad_runs_per_sec: rate(kernel_seconds),
+        efficiency: kernel_seconds / study_seconds,
+    })
 }
 
 /// Counts steps.

@@ -139,7 +139,8 @@ fn keep(out: &Path, jobs: &[Job], registry: &Registry) -> Result<(Summary, bool)
     if crl::Checkpoint::path(&ro.out).exists()
         && (crl::Manifest::path(&ro.out).exists() || ro.out.join("summary.json").exists())
     {
-        std::fs::remove_dir_all(&ro.out).map_err(|e| crate::sensitivity::io(&ro.out, e))?;
+        std::fs::remove_dir_all(&ro.out)
+            .map_err(|e| StudyError::Other(format!("{}: {e}", ro.out.display())))?;
     }
     let was_complete = crl::Manifest::path(&ro.out).exists();
     let summary = run_jobs(

@@ -570,13 +570,30 @@ pub const STUDY_FILES: [&str; 6] = [
     "figures",
 ];
 
-/// Run the sensitivity study of `args.spec` into `opts.out` (see the module documentation).
-pub fn sensitivity(
-    args: &SensitivityArgs,
-    opts: &StudyOptions,
-    registry: &Registry,
-) -> Result<StudyReport, StudyError> {
-    let started = Instant::now();
+/// A sensitivity study read and checked: its design and every point's jobs, before any run.
+pub struct Prepared {
+    spec: SpecFile,
+    /// The study's options, the design file's settings first.
+    pub opts: StudyOptions,
+    method: String,
+    /// The replicate seeds.
+    pub seeds: Vec<u64>,
+    design_seed: u64,
+    bootstrap: usize,
+    /// The design.
+    pub design: Design,
+    exps: Vec<ExperimentOf>,
+    /// The experiment files, in the study's order.
+    pub files: Vec<PathBuf>,
+    outputs: Vec<String>,
+    calcs: Vec<DerivedCalc>,
+    /// Every point's jobs, one list per experiment.
+    pub point_jobs: Vec<Vec<Vec<Job>>>,
+}
+
+/// Read the design file `args.spec`, build its design and check every point's configuration
+/// (see the module documentation): everything a study does before its first run.
+pub fn prepare(args: &SensitivityArgs, opts: &StudyOptions) -> Result<Prepared, StudyError> {
     let file = &args.spec;
     let text = std::fs::read_to_string(file)
         .map_err(|e| StudyError::Other(format!("{}: {e}", file.display())))?;
@@ -587,11 +604,12 @@ pub fn sensitivity(
     let st = &spec.study;
     // The design file's settings come first, so the command line's `--set` can override them;
     // a setting of a factor's key would be overridden at every point, so it is refused.
-    let opts = &{
+    let opts = {
         let mut o = opts.clone();
         o.set = st.set.iter().chain(&opts.set).cloned().collect();
         o
     };
+    let opts = &opts;
     for s in &st.set {
         let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
         if spec.factor.iter().any(|f| f.key == key) {
@@ -736,6 +754,44 @@ pub fn sensitivity(
         }
         point_jobs.push(per);
     }
+    Ok(Prepared {
+        opts: opts.clone(),
+        method,
+        seeds,
+        design_seed,
+        bootstrap,
+        design,
+        exps,
+        files,
+        outputs,
+        calcs,
+        point_jobs,
+        spec,
+    })
+}
+
+/// Run the sensitivity study of `args.spec` into `opts.out` (see the module documentation).
+pub fn sensitivity(
+    args: &SensitivityArgs,
+    opts: &StudyOptions,
+    registry: &Registry,
+) -> Result<StudyReport, StudyError> {
+    let started = Instant::now();
+    let Prepared {
+        spec,
+        opts,
+        method,
+        seeds,
+        design_seed,
+        bootstrap,
+        design,
+        exps,
+        files,
+        outputs,
+        calcs,
+        point_jobs,
+    } = prepare(args, opts)?;
+    let (opts, st) = (&opts, &spec.study);
 
     let plan = Plan {
         version: 1,
