@@ -216,14 +216,16 @@ def sensitivity(
     threads: int = 0,
     set: Optional[Iterable[str]] = None,
     force: bool = False,
+    keep_runs: bool = False,
 ) -> Study:
     """`crl sensitivity`: Morris or Sobol indices of every output over the design space `spec`
     (default `experiments/sensitivity.toml`); tables `design`, `replicates`, `indices`, the
-    figures in `figures/`, every run under `runs/`. The flags are `crl sensitivity`'s (see
-    `crl sensitivity --help`)."""
+    figures in `figures/`; with `keep_runs=True` every run's results directory under `runs/`
+    (otherwise the runs are made in memory and `runs` is empty). The flags are `crl
+    sensitivity`'s (see `crl sensitivity --help`)."""
     return _study(
         "sensitivity", out=out, spec=spec, method=method, samples=samples,
         trajectories=trajectories, levels=levels, seeds=seeds, design_seed=design_seed,
         bootstrap=bootstrap, sample_file=sample_file, function=function, dyads=dyads, seed=seed,
-        threads=threads, set=_overrides(set), force=force,
+        threads=threads, set=_overrides(set), force=force, keep_runs=keep_runs,
     )

@@ -79,8 +79,12 @@ def test_a_study_flag_clap_refuses_raises_config_error_with_its_message(tmp_path
 
 def test_a_sensitivity_design_gives_every_run_by_its_folder(tmp_path):
     # A Latin hypercube of 2 points, 1 seed: each point one run per experiment of the design
-    # file (paper, ablation, sweep), in runs/pNNNN-sS/NAME.
-    s = crl.studies.sensitivity(method="lhs", samples=2, seeds="1", dyads=1, out=tmp_path)
+    # file (paper, ablation, sweep), in memory; with keep_runs in runs/pNNNN-sS/NAME.
+    m = crl.studies.sensitivity(method="lhs", samples=2, seeds="1", dyads=1, out=tmp_path / "m")
+    assert list(m.runs) == []
+    s = crl.studies.sensitivity(method="lhs", samples=2, seeds="1", dyads=1, out=tmp_path,
+                                keep_runs=True)
+    assert m.tables["design"].equals(s.tables["design"])
     assert list(s.runs) == [f"runs/p000{p}-s1/{e}" for p in (1, 2)
                             for e in ("ablation", "paper", "sweep")]
     assert len(s.tables["replicates"]) == 2 and len(s.tables["design"]) == 2

@@ -59,48 +59,60 @@ fn study(spec: &Path, out: &Path) -> Command {
 
 #[test]
 fn a_killed_calibration_resumes_to_the_same_bytes() {
-    let (dir, spec) = setup("kill", PATTERNS);
-    let r = kill_and_resume(
-        &dir,
-        |out| study(&spec, out),
-        "holds.json",
-        "calibrate.json",
-    );
-    // 1 anchor + 6 + 1 round x 2 elite x 2 = 11 settings, 2 seeds, one experiment each.
-    assert!(
-        r.first.contains("11 settings x 2 seeds: 22 runs (22 now)"),
-        "{}",
-        r.first
-    );
-    assert!((3..22).contains(&r.done), "{} journals", r.done);
-    assert!(
-        r.again.contains("11 settings x 2 seeds: 22 runs") && !r.again.contains("(22 now)"),
-        "{}",
-        r.again
-    );
-    for f in [
-        "plan.json",
-        "settings.csv",
-        "region.csv",
-        "validate.csv",
-        "tension.csv",
-        "figures/region.svg",
-    ] {
-        same(&r, f);
-    }
-    for p in 1..=11 {
-        for s in 1..=2 {
-            let run = format!("runs/p{p:04}-s{s}");
-            same(&r, &format!("{run}/holds.json"));
-            same(&r, &format!("{run}/ablation/rounds.csv"));
+    // In memory (only the journals written) and with every run's directory kept.
+    for keep in [false, true] {
+        let (dir, spec) = setup(if keep { "kill-keep" } else { "kill" }, PATTERNS);
+        let r = kill_and_resume(
+            &dir,
+            |out| {
+                let mut c = study(&spec, out);
+                if keep {
+                    c.arg("--keep-runs");
+                }
+                c
+            },
+            "holds.json",
+            "calibrate.json",
+        );
+        // 1 anchor + 6 + 1 round x 2 elite x 2 = 11 settings, 2 seeds, one experiment each.
+        assert!(
+            r.first.contains("11 settings x 2 seeds: 22 runs (22 now)"),
+            "{}",
+            r.first
+        );
+        assert!((3..22).contains(&r.done), "{} journals", r.done);
+        assert!(
+            r.again.contains("11 settings x 2 seeds: 22 runs") && !r.again.contains("(22 now)"),
+            "{}",
+            r.again
+        );
+        for f in [
+            "plan.json",
+            "settings.csv",
+            "region.csv",
+            "validate.csv",
+            "tension.csv",
+            "figures/region.svg",
+        ] {
+            same(&r, f);
         }
+        for p in 1..=11 {
+            for s in 1..=2 {
+                let run = format!("runs/p{p:04}-s{s}");
+                same(&r, &format!("{run}/holds.json"));
+                assert_eq!(r.cut.join(&run).join("ablation").exists(), keep, "{run}");
+                if keep {
+                    same(&r, &format!("{run}/ablation/rounds.csv"));
+                }
+            }
+        }
+        let cut = r.cut;
+        // A finished calibration is kept unless --force.
+        let st = study(&spec, &cut).output().unwrap();
+        assert!(!st.status.success());
+        assert!(String::from_utf8_lossy(&st.stderr).contains("--force"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
-    let cut = r.cut;
-    // A finished calibration is kept unless --force.
-    let st = study(&spec, &cut).output().unwrap();
-    assert!(!st.status.success());
-    assert!(String::from_utf8_lossy(&st.stderr).contains("--force"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -44,35 +44,49 @@ fn study(spec: &Path, out: &Path) -> Command {
 
 #[test]
 fn a_killed_study_resumes_to_the_same_bytes() {
-    let (dir, spec) = setup("kill");
-    let r = kill_and_resume(
-        &dir,
-        |out| study(&spec, out),
-        "outputs.json",
-        "sensitivity.json",
-    );
-    assert!(
-        r.first
-            .contains("18 design points x 1 seeds: 18 runs (18 now)"),
-        "{}",
-        r.first
-    );
-    assert!((3..18).contains(&r.done), "{} journals", r.done);
-    assert!(
-        r.again.contains("18 design points x 1 seeds: 18 runs") && !r.again.contains("(18 now)"),
-        "{}",
-        r.again
-    );
-    for f in ["design.csv", "replicates.csv", "indices.csv", "plan.json"] {
-        same(&r, f);
-    }
-    for p in 1..=18 {
-        let run = format!("runs/p{p:04}-s1/ablation");
-        for f in ["rounds.csv", "dyads.csv", "summary.json"] {
-            same(&r, &format!("{run}/{f}"));
+    // In memory (only the journals written) and with every run's directory kept.
+    for keep in [false, true] {
+        let (dir, spec) = setup(if keep { "kill-keep" } else { "kill" });
+        let r = kill_and_resume(
+            &dir,
+            |out| {
+                let mut c = study(&spec, out);
+                if keep {
+                    c.arg("--keep-runs");
+                }
+                c
+            },
+            "outputs.json",
+            "sensitivity.json",
+        );
+        assert!(
+            r.first
+                .contains("18 design points x 1 seeds: 18 runs (18 now)"),
+            "{}",
+            r.first
+        );
+        assert!((3..18).contains(&r.done), "{} journals", r.done);
+        assert!(
+            r.again.contains("18 design points x 1 seeds: 18 runs")
+                && !r.again.contains("(18 now)"),
+            "{}",
+            r.again
+        );
+        for f in ["design.csv", "replicates.csv", "indices.csv", "plan.json"] {
+            same(&r, f);
         }
+        for p in 1..=18 {
+            same(&r, &format!("runs/p{p:04}-s1/outputs.json"));
+            let run = format!("runs/p{p:04}-s1/ablation");
+            assert_eq!(r.cut.join(&run).exists(), keep, "{run}");
+            if keep {
+                for f in ["rounds.csv", "dyads.csv", "summary.json"] {
+                    same(&r, &format!("{run}/{f}"));
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

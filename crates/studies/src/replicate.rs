@@ -102,10 +102,12 @@ impl Replicates<'_> {
         Ok(ran)
     }
 
-    /// The `crl run` command that writes this run's results directory into `out`: the file,
-    /// the seed, the study's dyads and every setting in the order the study applies them.
+    /// The `crl run` command that writes this run's results directory into `out` (as a path in
+    /// the study's folder, where it is to be run): the file, the seed, the study's dyads and
+    /// every setting in the order the study applies them.
     fn command(&self, file: &Path, s: u64, set: &[String], out: &Path) -> String {
         let o = self.opts;
+        let out = out.strip_prefix(&o.out).unwrap_or(out);
         let mut words = vec![
             "crl".to_string(),
             "run".into(),

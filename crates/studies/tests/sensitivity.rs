@@ -122,7 +122,7 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
             abl.display(),
             set[0],
             set[1],
-            dir.join("ablation").display()
+            Path::new("runs/p0002-s1/ablation").display()
         )
     );
     let mut exp = crl::Experiment::load(&abl, &set).unwrap();
