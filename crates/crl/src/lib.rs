@@ -32,8 +32,8 @@ pub use replay::{ReplayError, write_replay};
 pub use results::schema::RoundRow;
 pub use results::summarize::summary_json;
 pub use results::{
-    Checkpoint, Manifest, ResultsError, TrajectoryError, read_trajectory, trajectory_path, verify,
-    write_all,
+    Checkpoint, Manifest, ResultsError, STUDY_MANIFEST, StudyManifest, TrajectoryError,
+    read_trajectory, trajectory_path, verify, write_all,
 };
 pub use run::{
     ProgressHook, RunError, RunOptions, read_human_table, run_experiment, run_in_memory, run_jobs,

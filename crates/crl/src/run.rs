@@ -11,7 +11,7 @@ use crate::registry::Registry;
 use crate::results::writer::Writers;
 use crate::results::{Checkpoint, ResultsError};
 use crate::runner::{Accumulate, At, DyadSink, Finished, Progress, Runner, Threads};
-pub use crate::runner::{ProgressHook, RunError};
+pub use crate::runner::{ProgressHook, RunError, check_finite};
 use crate::summary::Summary;
 
 /// Options of a run beyond the experiment file.
@@ -264,6 +264,9 @@ impl Start {
                     && m.humans_table == crate::results::absolute(humans)
                     && Format::of_listed(m.files.keys()) == opts.format
                 {
+                    // Print only what verifies: the stored files are checked as `crl verify`
+                    // checks them.
+                    crate::results::verify(out)?;
                     return Ok(Start::Finished);
                 }
                 if !opts.force {

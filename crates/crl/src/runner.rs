@@ -36,6 +36,36 @@ pub enum RunError {
     /// An `[adaptive.params]` table is wrong.
     #[error(transparent)]
     Params(#[from] crate::registry::ParamsError),
+    /// A body's position stopped being a finite number: the run stops rather than record
+    /// rounds of NaN as timeouts.
+    #[error(
+        "condition `{condition}`, dyad {dyad}, round {round}: a body's position became NaN or infinite, so the round cannot be judged; nothing of this dyad was written. The configuration's bounds (`crl check`) keep the built-in parts finite: a custom controller or learner produced a non-finite value"
+    )]
+    NonFinite {
+        /// The condition.
+        condition: String,
+        /// The dyad.
+        dyad: u32,
+        /// The first round whose state was not finite.
+        round: u32,
+    },
+}
+
+/// Refuse a dyad one of whose rounds ended with a body at NaN or infinity: a cheap check per
+/// round, on the round's record (its end was judged from the bodies' positions).
+pub fn check_finite(condition: &str, d: &DyadRecord) -> Result<(), RunError> {
+    match d
+        .rounds
+        .iter()
+        .find(|r| r.timeout_kind == Some(TimeoutKind::NonFinite))
+    {
+        Some(r) => Err(RunError::NonFinite {
+            condition: condition.to_string(),
+            dyad: d.dyad,
+            round: r.round,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// One dyad as the runner hands it to a sink: its record, and its trajectory when the run
@@ -211,6 +241,10 @@ impl Runner<'_> {
                     .collect(),
             };
             results.sort_by_key(|f| f.record.dyad);
+            // No sink sees a batch with a dyad that is not finite.
+            for f in &results {
+                check_finite(&cond.name, &f.record)?;
+            }
             sink.batch(at, &results, end)?;
             start = end;
         }
@@ -273,7 +307,7 @@ pub fn accumulate(
             match r.timeout_kind {
                 Some(TimeoutKind::Escape) => acc.escapes += 1,
                 Some(TimeoutKind::Standoff) => acc.standoffs += 1,
-                None => {}
+                Some(TimeoutKind::NonFinite) | None => {}
             }
         }
         acc.replays += r.replays as u64;

@@ -63,7 +63,10 @@ use crl_sensitivity::{Design, Factor, Layout, Value};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-use crate::sensitivity::{FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir};
+use crate::sensitivity::{
+    FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir, run_digests,
+    verified_runs,
+};
 use crate::{StudyError, StudyOptions, load};
 
 /// What can be wrong in a calibration's files or outputs, located by file and key.
@@ -892,6 +895,10 @@ struct Plan {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 struct HoldsJournal {
+    /// The SHA-256 of each run's `summary.json` the verdicts were judged from (see
+    /// `sensitivity::verified_runs`).
+    #[serde(default)]
+    runs: std::collections::BTreeMap<String, String>,
     set: Vec<String>,
     patterns: Vec<String>,
     holds: Vec<bool>,
@@ -1112,7 +1119,17 @@ pub fn calibrate(
                     journal_path.display()
                 )));
             }
-            return Ok(j.holds);
+            // Made in memory (no run recorded): while no run folder stands beside it. Of kept
+            // runs: only while they verify and are still those runs; else judged again.
+            if j.runs.is_empty() {
+                if names.iter().all(|n| !dir.join(n).exists()) {
+                    return Ok(j.holds);
+                }
+            } else if names.iter().all(|n| dir.join(n).is_dir())
+                && verified_runs(&dir, &names)? == j.runs
+            {
+                return Ok(j.holds);
+            }
         }
         let mut per: Vec<Vec<Job>> = Vec::new();
         for (path, ..) in &exps {
@@ -1130,6 +1147,11 @@ pub fn calibrate(
             .map(|p| o.holds(p))
             .collect::<Result<Vec<bool>, _>>()?;
         let j = HoldsJournal {
+            runs: if opts.keep_runs {
+                run_digests(&dir, &names)?
+            } else {
+                Default::default()
+            },
             set: s.set.clone(),
             patterns: pattern_names.clone(),
             holds: holds.clone(),

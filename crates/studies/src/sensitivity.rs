@@ -327,6 +327,10 @@ struct PlanExperiment {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct ReplicateOutputs {
+    /// The SHA-256 of each run's `summary.json` the values were read from, by run folder: the
+    /// journal is used only while every run still verifies and is still that run.
+    #[serde(default)]
+    runs: std::collections::BTreeMap<String, String>,
     outputs: Vec<String>,
     /// As text in Rust's shortest round-trip form (JSON numbers may not read back to the same
     /// bits); `null` for an undefined value.
@@ -868,7 +872,8 @@ pub fn sensitivity(
         let dir = replicate_dir(out, p, s);
         let journal = dir.join("outputs.json");
         let mut done_now = 0;
-        let v = if let Some(v) = read_journal(&journal, &outputs)? {
+        let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
+        let v = if let Some(v) = read_journal(&journal, &outputs, &dir, &names)? {
             v
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
@@ -898,6 +903,11 @@ pub fn sensitivity(
             }
             debug_assert_eq!(v.len(), outputs.len());
             let j = ReplicateOutputs {
+                runs: if opts.keep_runs {
+                    run_digests(&dir, &names)?
+                } else {
+                    Default::default()
+                },
                 outputs: outputs.clone(),
                 values: v
                     .iter()
@@ -1015,6 +1025,45 @@ pub fn sensitivity(
     Ok(report)
 }
 
+/// The run folders `dir/NAME` of a replicate, each verified as `crl verify` verifies it, with
+/// the SHA-256 its manifest lists for its `summary.json` (what a journal's values are read from;
+/// unlike the manifest's own digest it holds no time, so a resumed study writes the same
+/// journal).
+pub(crate) fn verified_runs(
+    dir: &Path,
+    names: &[&str],
+) -> Result<std::collections::BTreeMap<String, String>, StudyError> {
+    let mut out = std::collections::BTreeMap::new();
+    for name in names {
+        let d = dir.join(name);
+        crl::verify(&d)?;
+        out.insert(name.to_string(), summary_hash(&d)?);
+    }
+    Ok(out)
+}
+
+/// The SHA-256 of `summary.json` the manifest of the run in `dir` lists.
+fn summary_hash(dir: &Path) -> Result<String, StudyError> {
+    crl::Manifest::read(dir)?
+        .files
+        .get("summary.json")
+        .cloned()
+        .ok_or_else(|| StudyError::Other(format!("{}: lists no summary.json", dir.display())))
+}
+
+/// The runs of a replicate as [`verified_runs`] records them, for runs just made (and so not
+/// verified again).
+pub(crate) fn run_digests(
+    dir: &Path,
+    names: &[&str],
+) -> Result<std::collections::BTreeMap<String, String>, StudyError> {
+    let mut out = std::collections::BTreeMap::new();
+    for name in names {
+        out.insert(name.to_string(), summary_hash(&dir.join(name))?);
+    }
+    Ok(out)
+}
+
 /// `f(0) .. f(n - 1)` on plain threads, `threads` at a time (0: all cores), each thread taking
 /// the next task when done with one, so that at most `threads` tasks are under way at any time
 /// (the runner's own pool is not nested in ours). After a failure no new task starts; the
@@ -1106,12 +1155,30 @@ fn prepare_out(out: &Path, plan_text: &str, force: bool) -> Result<(), StudyErro
     Ok(())
 }
 
-fn read_journal(path: &Path, outputs: &[String]) -> Result<Option<Vec<f64>>, StudyError> {
+/// A replicate's journal `outputs.json`, if there is one made from the runs of `dir` as they
+/// are: each run is verified (an edited run is refused with `crl verify`'s message), and a
+/// journal of other runs (or of none recorded) is not used: the values are read again from the
+/// verified runs.
+fn read_journal(
+    path: &Path,
+    outputs: &[String],
+    dir: &Path,
+    names: &[&str],
+) -> Result<Option<Vec<f64>>, StudyError> {
     let Ok(t) = std::fs::read_to_string(path) else {
         return Ok(None);
     };
     let j: ReplicateOutputs = serde_json::from_str(&t)
         .map_err(|e| StudyError::Other(format!("{}: {e}", path.display())))?;
+    // A journal of runs made in memory records none: it is used while no run folder stands
+    // beside it. One of kept runs is used only while every run verifies and is still that run.
+    if j.runs.is_empty() {
+        if names.iter().any(|n| dir.join(n).exists()) {
+            return Ok(None);
+        }
+    } else if names.iter().any(|n| !dir.join(n).is_dir()) || verified_runs(dir, names)? != j.runs {
+        return Ok(None);
+    }
     if j.outputs != outputs || j.values.len() != outputs.len() {
         return Err(StudyError::Other(format!(
             "{}: outputs differ from the plan's; pass --force to start over",
