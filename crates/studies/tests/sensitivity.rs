@@ -191,7 +191,9 @@ fn a_morris_study_writes_its_files_from_runs_of_the_runner() {
 
 #[test]
 fn a_reused_point_run_is_verified_with_or_without_its_journal() {
-    let (_, args, o) = setup("tampered", TWO, "");
+    // The runs kept (--keep-runs): each is a results directory that can be edited.
+    let (_, args, mut o) = setup("tampered", TWO, "");
+    o.keep_runs = true;
     let reg = Registry::builtin();
     sensitivity(&args, &o, &reg).unwrap();
     std::fs::remove_file(o.out.join("sensitivity.json")).unwrap();
