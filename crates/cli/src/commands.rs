@@ -108,7 +108,7 @@ pub fn run_planned(
         opts.record.push(record(r, exp, config)?);
     }
     if !output.quiet {
-        opts.progress = Some(crate::progress::terminal_progress("crl run"));
+        opts.progress = Some(crate::progress::terminal_progress("crl run", "dyads"));
     }
     let out = &output.out;
     // A complete directory's manifest before the run: if the run leaves it as it was, there

@@ -11,6 +11,7 @@
 //! `crl::results::...`).
 
 pub mod run;
+pub mod runner;
 pub mod simulate;
 
 // The configuration side (`crl-config`) and the results side (`crl-results`), under the module
@@ -24,15 +25,19 @@ pub use crl_results::{humans, outdir, replay, summary};
 // results and write figures beside them. The modules stay public for their finer items.
 pub use compose::{build_agents, world};
 pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
-pub use humans::{HumanDataError, read_table as read_human_table};
+pub use humans::{HumanData, HumanDataError, read_table as read_human_table};
 pub use plan::{Job, Plan, PlanError, PlanOptions, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
 pub use replay::{ReplayError, write_replay};
 pub use results::schema::RoundRow;
+pub use results::summarize::summary_json;
 pub use results::{
     Checkpoint, Manifest, ResultsError, STUDY_MANIFEST, StudyManifest, TrajectoryError,
     read_trajectory, trajectory_path, verify, write_all,
 };
-pub use run::{ProgressHook, RunError, RunOptions, run_experiment, run_jobs};
+pub use run::{
+    ProgressHook, RunError, RunOptions, read_human_table, run_experiment, run_in_memory, run_jobs,
+};
+pub use runner::Threads;
 pub use simulate::simulate_one;
 pub use summary::{ConditionSummary, PayoffJson, Summary, SummaryModel, TestEntry};

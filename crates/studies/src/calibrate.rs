@@ -65,7 +65,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::sensitivity::{
     FactorSpec, factors_of, io, parallel_map, parse_seeds, replicate_dir, run_digests,
-    run_replicate, verified_runs,
+    verified_runs,
 };
 use crate::{StudyError, StudyOptions, load};
 
@@ -902,6 +902,10 @@ struct HoldsJournal {
     set: Vec<String>,
     patterns: Vec<String>,
     holds: Vec<bool>,
+    /// The `crl run` command of each of the setting's runs, which writes its full results
+    /// (`--keep-runs` writes them in the study's `runs/`).
+    #[serde(default)]
+    commands: Vec<String>,
 }
 
 /// The files a calibration writes besides `runs/` (removed by `--force`).
@@ -1092,6 +1096,14 @@ pub fn calibrate(
     prepare_out(out, &plan_text, opts.force)?;
 
     let names: Vec<&str> = exps.iter().map(|(_, n, ..)| n.as_str()).collect();
+    let files: Vec<PathBuf> = exps.iter().map(|(p, ..)| p.clone()).collect();
+    let replicates = crate::replicate::Replicates {
+        names: &names,
+        files: &files,
+        opts,
+        registry,
+        humans: Default::default(),
+    };
     let pattern_names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
     let done_now = std::sync::atomic::AtomicUsize::new(0);
     let judged_count = std::sync::atomic::AtomicU64::new(0);
@@ -1107,9 +1119,15 @@ pub fn calibrate(
                     journal_path.display()
                 )));
             }
-            // Only while its runs verify and are still those runs; else judged again from them.
-            let runs_there = !j.runs.is_empty() && names.iter().all(|n| dir.join(n).is_dir());
-            if runs_there && verified_runs(&dir, &names)? == j.runs {
+            // Made in memory (no run recorded): while no run folder stands beside it. Of kept
+            // runs: only while they verify and are still those runs; else judged again.
+            if j.runs.is_empty() {
+                if names.iter().all(|n| !dir.join(n).exists()) {
+                    return Ok(j.holds);
+                }
+            } else if names.iter().all(|n| dir.join(n).is_dir())
+                && verified_runs(&dir, &names)? == j.runs
+            {
                 return Ok(j.holds);
             }
         }
@@ -1121,18 +1139,23 @@ pub fn calibrate(
             per.push(jobs_of(&exp));
         }
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let (summaries, d) = run_replicate(&dir, &names, &per, seed, registry)?;
-        done_now.fetch_add(d, std::sync::atomic::Ordering::Relaxed);
-        let o = Outputs::from_summaries(names.iter().copied().zip(summaries.iter()));
+        let ran = replicates.run(&dir, &per, seed, &s.set)?;
+        done_now.fetch_add(ran.done_now, std::sync::atomic::Ordering::Relaxed);
+        let o = Outputs::from_summaries(names.iter().copied().zip(ran.summaries.iter()));
         let holds = patterns
             .iter()
             .map(|p| o.holds(p))
             .collect::<Result<Vec<bool>, _>>()?;
         let j = HoldsJournal {
-            runs: run_digests(&dir, &names)?,
+            runs: if opts.keep_runs {
+                run_digests(&dir, &names)?
+            } else {
+                Default::default()
+            },
             set: s.set.clone(),
             patterns: pattern_names.clone(),
             holds: holds.clone(),
+            commands: ran.commands,
         };
         crl::write_all(
             &journal_path,

@@ -59,11 +59,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crl::Registry;
-use crl::{Job, RunOptions, jobs_of, run_jobs};
+use crl::{Job, jobs_of};
 use crl_sensitivity::functions::{GFunction, Ishigami, TestFunction};
 use crl_sensitivity::{Design, Factor, Indices, Layout, Method, Scale};
 use serde::{Deserialize, Serialize};
 
+use crate::replicate::Replicates;
 use crate::{StudyError, StudyOptions, load};
 
 pub use crl_metrics::Metric;
@@ -334,6 +335,10 @@ struct ReplicateOutputs {
     /// As text in Rust's shortest round-trip form (JSON numbers may not read back to the same
     /// bits); `null` for an undefined value.
     values: Vec<Option<String>>,
+    /// The `crl run` command of each of the point's runs, which writes its full results
+    /// (`--keep-runs` writes them in the study's `runs/`).
+    #[serde(default)]
+    commands: Vec<String>,
 }
 
 fn other(e: impl std::fmt::Display) -> StudyError {
@@ -569,13 +574,30 @@ pub const STUDY_FILES: [&str; 6] = [
     "figures",
 ];
 
-/// Run the sensitivity study of `args.spec` into `opts.out` (see the module documentation).
-pub fn sensitivity(
-    args: &SensitivityArgs,
-    opts: &StudyOptions,
-    registry: &Registry,
-) -> Result<StudyReport, StudyError> {
-    let started = Instant::now();
+/// A sensitivity study read and checked: its design and every point's jobs, before any run.
+pub struct Prepared {
+    spec: SpecFile,
+    /// The study's options, the design file's settings first.
+    pub opts: StudyOptions,
+    method: String,
+    /// The replicate seeds.
+    pub seeds: Vec<u64>,
+    design_seed: u64,
+    bootstrap: usize,
+    /// The design.
+    pub design: Design,
+    exps: Vec<ExperimentOf>,
+    /// The experiment files, in the study's order.
+    pub files: Vec<PathBuf>,
+    outputs: Vec<String>,
+    calcs: Vec<DerivedCalc>,
+    /// Every point's jobs, one list per experiment.
+    pub point_jobs: Vec<Vec<Vec<Job>>>,
+}
+
+/// Read the design file `args.spec`, build its design and check every point's configuration
+/// (see the module documentation): everything a study does before its first run.
+pub fn prepare(args: &SensitivityArgs, opts: &StudyOptions) -> Result<Prepared, StudyError> {
     let file = &args.spec;
     let text = std::fs::read_to_string(file)
         .map_err(|e| StudyError::Other(format!("{}: {e}", file.display())))?;
@@ -586,11 +608,12 @@ pub fn sensitivity(
     let st = &spec.study;
     // The design file's settings come first, so the command line's `--set` can override them;
     // a setting of a factor's key would be overridden at every point, so it is refused.
-    let opts = &{
+    let opts = {
         let mut o = opts.clone();
         o.set = st.set.iter().chain(&opts.set).cloned().collect();
         o
     };
+    let opts = &opts;
     for s in &st.set {
         let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
         if spec.factor.iter().any(|f| f.key == key) {
@@ -735,6 +758,44 @@ pub fn sensitivity(
         }
         point_jobs.push(per);
     }
+    Ok(Prepared {
+        opts: opts.clone(),
+        method,
+        seeds,
+        design_seed,
+        bootstrap,
+        design,
+        exps,
+        files,
+        outputs,
+        calcs,
+        point_jobs,
+        spec,
+    })
+}
+
+/// Run the sensitivity study of `args.spec` into `opts.out` (see the module documentation).
+pub fn sensitivity(
+    args: &SensitivityArgs,
+    opts: &StudyOptions,
+    registry: &Registry,
+) -> Result<StudyReport, StudyError> {
+    let started = Instant::now();
+    let Prepared {
+        spec,
+        opts,
+        method,
+        seeds,
+        design_seed,
+        bootstrap,
+        design,
+        exps,
+        files,
+        outputs,
+        calcs,
+        point_jobs,
+    } = prepare(args, opts)?;
+    let (opts, st) = (&opts, &spec.study);
 
     let plan = Plan {
         version: 1,
@@ -797,6 +858,14 @@ pub fn sensitivity(
     // Replicates run side by side, one thread each (a run's bytes do not depend on its thread
     // count); each writes its own folder, so their order does not matter.
     let runs_seen = std::sync::atomic::AtomicU64::new(0);
+    let names: Vec<&str> = exps.iter().map(|e| e.name.as_str()).collect();
+    let replicates = Replicates {
+        names: &names,
+        files: &files,
+        opts,
+        registry,
+        humans: Default::default(),
+    };
     let replicate = |p: usize, si: usize| -> Result<(Vec<f64>, usize), StudyError> {
         let s = seeds[si];
         let per = &point_jobs[p];
@@ -809,9 +878,9 @@ pub fn sensitivity(
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let mut v = Vec::with_capacity(outputs.len());
-            let (summaries, d) = run_replicate(&dir, &names, per, s, registry)?;
-            done_now += d;
-            for (e, summary) in exps.iter().zip(summaries) {
+            let ran = replicates.run(&dir, per, s, &design.assignments(p))?;
+            done_now += ran.done_now;
+            for (e, summary) in exps.iter().zip(ran.summaries) {
                 for (c, _) in &e.conditions {
                     let cs = summary
                         .conditions
@@ -834,12 +903,17 @@ pub fn sensitivity(
             }
             debug_assert_eq!(v.len(), outputs.len());
             let j = ReplicateOutputs {
-                runs: run_digests(&dir, &names)?,
+                runs: if opts.keep_runs {
+                    run_digests(&dir, &names)?
+                } else {
+                    Default::default()
+                },
                 outputs: outputs.clone(),
                 values: v
                     .iter()
                     .map(|x| x.is_finite().then(|| format!("{x}")))
                     .collect(),
+                commands: ran.commands,
             };
             crl::write_all(
                 &journal,
@@ -859,6 +933,29 @@ pub fn sensitivity(
         .flat_map(|p| (0..seeds.len()).map(move |si| (p, si)))
         .filter(|&(p, si)| in_shard(p * seeds.len() + si))
         .collect();
+    if let Some(h) = &opts.estimate {
+        let todo: Vec<&(usize, usize)> = tasks
+            .iter()
+            .filter(|&&(p, si)| {
+                !replicate_dir(out, p, seeds[si])
+                    .join("outputs.json")
+                    .exists()
+            })
+            .collect();
+        let rounds = |p: usize| -> u64 {
+            point_jobs[p]
+                .iter()
+                .flatten()
+                .map(|j| j.cond.dyads as u64 * j.cond.rounds as u64)
+                .sum()
+        };
+        h(&crate::Estimate::new(
+            (todo.len() * exps.len()) as u64,
+            dyads_per_replicate * todo.len() as u64,
+            todo.iter().map(|&&(p, _)| rounds(p)).sum(),
+            opts.threads,
+        ));
+    }
     let results = parallel_map(opts.threads, tasks.len(), |t| {
         let (p, si) = tasks[t];
         replicate(p, si)
@@ -967,50 +1064,6 @@ pub(crate) fn run_digests(
     Ok(out)
 }
 
-/// Run one replicate: every experiment's jobs at seed `s`, each into its own complete, resumable
-/// results directory `dir/NAME` (a complete one is read back, an interrupted one resumed).
-/// Returns the summaries in the order of `names`, and how many runs were done now.
-pub(crate) fn run_replicate(
-    dir: &Path,
-    names: &[&str],
-    per: &[Vec<Job>],
-    s: u64,
-    registry: &Registry,
-) -> Result<(Vec<crl::Summary>, usize), StudyError> {
-    let mut done_now = 0;
-    let mut out = Vec::with_capacity(names.len());
-    for (name, jobs) in names.iter().zip(per) {
-        let mut jobs = jobs.clone();
-        for j in &mut jobs {
-            j.exp.experiment.seed = s;
-        }
-        let exp0 = &jobs[0].exp;
-        let mut ro = RunOptions::new(dir.join(name));
-        ro.threads = 1;
-        ro.resume = true;
-        // A run killed while finishing (after `summary.json`, before its checkpoint is
-        // removed) is refused by `--resume`; it is redone from nothing instead, which
-        // gives the same bytes.
-        if crl::Checkpoint::path(&ro.out).exists()
-            && (crl::Manifest::path(&ro.out).exists() || ro.out.join("summary.json").exists())
-        {
-            std::fs::remove_dir_all(&ro.out).map_err(|e| io(&ro.out, e))?;
-        }
-        let was_complete = crl::Manifest::path(&ro.out).exists();
-        let summary = run_jobs(
-            &exp0.experiment.name,
-            s,
-            &jobs,
-            exp0.human_table().as_deref(),
-            registry,
-            &ro,
-        )?;
-        done_now += usize::from(!was_complete);
-        out.push(summary);
-    }
-    Ok((out, done_now))
-}
-
 /// `f(0) .. f(n - 1)` on plain threads, `threads` at a time (0: all cores), each thread taking
 /// the next task when done with one, so that at most `threads` tasks are under way at any time
 /// (the runner's own pool is not nested in ours). After a failure no new task starts; the
@@ -1117,10 +1170,13 @@ fn read_journal(
     };
     let j: ReplicateOutputs = serde_json::from_str(&t)
         .map_err(|e| StudyError::Other(format!("{}: {e}", path.display())))?;
-    if j.runs.is_empty() || names.iter().any(|n| !dir.join(n).is_dir()) {
-        return Ok(None);
-    }
-    if verified_runs(dir, names)? != j.runs {
+    // A journal of runs made in memory records none: it is used while no run folder stands
+    // beside it. One of kept runs is used only while every run verifies and is still that run.
+    if j.runs.is_empty() {
+        if names.iter().any(|n| dir.join(n).exists()) {
+            return Ok(None);
+        }
+    } else if names.iter().any(|n| !dir.join(n).is_dir()) || verified_runs(dir, names)? != j.runs {
         return Ok(None);
     }
     if j.outputs != outputs || j.values.len() != outputs.len() {
