@@ -25,7 +25,7 @@ pub use crl_results::{humans, outdir, replay, summary};
 // results and write figures beside them. The modules stay public for their finer items.
 pub use compose::{build_agents, world};
 pub use config::{ConfigError, Experiment, Model, PRESET_SECTIONS, PRESETS};
-pub use humans::{HumanData, HumanDataError, read_table as read_human_table};
+pub use humans::{HumanData, HumanDataError};
 pub use plan::{Job, Plan, PlanError, PlanOptions, config_hash, jobs_of, resolved_configs};
 pub use registry::Registry;
 pub use replay::{ReplayError, write_replay};
