@@ -124,11 +124,10 @@ pub struct Estimate {
     pub threads: usize,
 }
 
-/// The rate an estimate assumes: counted rounds of the paper's dynamic conditions per second
-/// and per thread on the project's 2-core machine, a round of the paper study costing on
-/// average about 0.7 of a dynamic one (its ballistic conditions are nearly free). The measured
-/// figures are in docs/performance.md ("Study throughput"): it is an order of magnitude, not a
-/// promise.
+/// The rate an estimate assumes, in counted rounds per second and per thread: an order of
+/// magnitude between the CPU rate of a design study's points measured on the project's 2-core
+/// machine (about 25,000) and the wall rate of that machine under the load of other builds
+/// (about 1,800); the measurements are in docs/performance.md ("Study throughput").
 pub const ROUNDS_PER_SECOND: f64 = 15_000.0;
 
 impl Estimate {
