@@ -190,3 +190,29 @@ impl Checkpoint {
             .map_err(|e| bad(&p, format!("not a checkpoint: {e}")))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fresh_checkpoint_without_its_files_is_valid_and_one_with_bytes_is_not() {
+        let dir = std::env::temp_dir().join(format!("crl-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let exp = crl_config::Experiment::from_str_at(
+            "[[condition]]\nname = \"c\"\nmodel = \"crl\"\npayoff = { high = 4, low = 1 }\nrounds = 5\ndyads = 2\n",
+            Path::new("t.toml"),
+            &[],
+        )
+        .unwrap();
+        let jobs = crl_config::jobs_of(&exp);
+        let empty = crate::writer::empty_hashes();
+        // Killed between the checkpoint and the files: no file yet, none of it valid.
+        let cp = Checkpoint::new("h", 1, Shard::ALL, 0, 0, [0; 3], empty.clone());
+        cp.validate(&dir, &jobs, Shard::ALL).unwrap();
+        // A checkpoint that counts bytes of a missing file is refused.
+        let cp = Checkpoint::new("h", 1, Shard::ALL, 0, 0, [0, 10, 0], empty);
+        assert!(cp.validate(&dir, &jobs, Shard::ALL).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
