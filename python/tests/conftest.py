@@ -75,7 +75,7 @@ def cli_error(crl_bin: Path, *args, cwd=ROOT) -> str:
 
 def files_of(directory: Path) -> dict:
     """Every file under `directory` by relative path, as bytes (the manifest without its
-    volatile fields, parsed)."""
+    volatile fields and a study's manifest without the digests that seal it, parsed)."""
     import json
 
     out = {}
@@ -85,6 +85,11 @@ def files_of(directory: Path) -> dict:
             if p.name == "manifest.json":
                 m = json.loads(p.read_text())
                 out[rel] = {k: v for k, v in m.items() if k not in VOLATILE}
+            elif p.name == "study.json":
+                # A study's manifest seals its run's manifest.json, whose times and host differ
+                # between two runs: the digests of the side files are what must agree.
+                m = json.loads(p.read_text())
+                out[rel] = {k: v for k, v in m.items() if k not in ("run_manifest", "digest")}
             else:
                 out[rel] = p.read_bytes()
     return out
